@@ -1,0 +1,14 @@
+# hexmesh_cli: the `hexmesh` executable (build/client/hexmesh).
+add_executable(hexmesh_cli
+  main.cc
+  commands.cc
+  commands.h
+  exit_codes.h
+  files.cc
+  files.h
+  report.cc
+  report.h)
+set_target_properties(hexmesh_cli PROPERTIES OUTPUT_NAME hexmesh)
+target_include_directories(hexmesh_cli PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hexmesh_cli PRIVATE hexmesh::convert hexmesh::io hexmesh::core CLI11::CLI11 Threads::Threads)
+hexmesh_warnings(hexmesh_cli)

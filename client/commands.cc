@@ -1,0 +1,256 @@
+#include "client/commands.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+
+#include "client/exit_codes.h"
+#include "client/files.h"
+#include "client/report.h"
+#include "convert/json.h"
+#include "convert/model_from_proto.h"
+#include "convert/quality_to_proto.h"
+#include "core/pipeline.h"
+#include "core/quality.h"
+#include "io/mesh_writers.h"
+
+namespace hexmesh::cli {
+namespace {
+
+void PrintError(const std::string& message) { std::cerr << "hexmesh: error: " << message << std::endl; }
+
+int Fail(int code, const std::string& message) {
+  PrintError(message);
+  return code;
+}
+
+int FailWith(const Error& error, const std::string& context) {
+  if (error.code == ErrorCode::kCancelled) {
+    std::cerr << "hexmesh: interrupted" << std::endl;
+    return kExitInterrupted;
+  }
+  std::string message = context.empty() ? error.message : context + ": " + error.message;
+  if (error.code == ErrorCode::kInternal) message += " (internal error: please report it)";
+  return Fail(ExitCodeFor(error.code), message);
+}
+
+// Progress on stderr, one rewritten line, at most 10 updates a second.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  ~ProgressLine() { Clear(); }
+
+  void Update(std::string_view stage, double fraction, std::string_view message) {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    const bool new_stage = stage != stage_;
+    if (!new_stage && fraction < 1.0 && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    stage_ = std::string(stage);
+    std::string line = "\r\033[K" + stage_ + " " + std::to_string(static_cast<int>(fraction * 100.0 + 0.5)) + "%";
+    if (!message.empty()) line += " " + std::string(message);
+    std::fputs(line.c_str(), stderr);
+    std::fflush(stderr);
+    shown_ = true;
+  }
+
+  void Clear() {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (shown_) {
+      std::fputs("\r\033[K", stderr);
+      std::fflush(stderr);
+      shown_ = false;
+    }
+  }
+
+ private:
+  bool enabled_;
+  std::mutex mutex_;
+  std::string stage_;
+  std::chrono::steady_clock::time_point last_{};
+  bool shown_ = false;
+};
+
+RunContext MakeContext(const CommonOptions& common, ProgressLine* progress) {
+  RunContext ctx;
+  ctx.cancel = common.cancel;
+  ctx.progress = [progress](std::string_view stage, double fraction, std::string_view message) {
+    progress->Update(stage, fraction, message);
+  };
+  if (!common.quiet && common.verbose > 0) {
+    const int verbose = common.verbose;
+    ctx.log = [verbose, progress](LogLevel level, std::string_view message) {
+      if (level == LogLevel::kDebug && verbose < 2) return;
+      progress->Clear();
+      const char* tag = level == LogLevel::kWarning ? "warning" : level == LogLevel::kInfo ? "info" : "debug";
+      std::cerr << "hexmesh: " << tag << ": " << message << std::endl;
+    };
+  }
+  return ctx;
+}
+
+bool ProgressWanted(const CommonOptions& common) { return !common.quiet && ::isatty(STDERR_FILENO) == 1; }
+
+bool Interrupted(const CommonOptions& common) {
+  return common.cancel != nullptr && common.cancel->load(std::memory_order_relaxed);
+}
+
+// Reads and converts the model file; on failure prints the error and sets `exit_code`.
+struct LoadedModel {
+  v1::MeshRequest request;
+  Model model;
+};
+
+std::optional<LoadedModel> LoadModel(const std::string& path, int* exit_code) {
+  auto text = ReadWholeFile(path);
+  if (!text) {
+    *exit_code = FailWith(text.error(), "");
+    return std::nullopt;
+  }
+  auto request = convert::ParseMeshRequestJson(*text);
+  if (!request) {
+    *exit_code = FailWith(request.error(), path);
+    return std::nullopt;
+  }
+  auto model = convert::ModelFromProto(*request);
+  if (!model) {
+    *exit_code = FailWith(model.error(), path);
+    return std::nullopt;
+  }
+  return LoadedModel{std::move(*request), std::move(*model)};
+}
+
+// Output paths: a failed check of one of them (before any work) exits 74.
+int CheckOutputs(const std::vector<std::string>& paths) {
+  for (const std::string& path : paths) {
+    if (Status s = CheckWritable(path); !s) return Fail(kExitIoErr, s.error().message);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunMesh(const MeshCommand& command, const CommonOptions& common) {
+  // 1. Everything about the command line and the outputs is checked before meshing.
+  std::vector<std::string> to_check;
+  std::set<std::string> seen;
+  for (const std::string& path : command.outputs) {
+    if (!io::IsSupportedMeshPath(path)) {
+      const std::string ext = Extension(path);
+      return Fail(kExitUsage, "-o " + path + ": unknown mesh format '" + (ext.empty() ? "(no extension)" : ext) +
+                                  "' (use .msh, .vtu or .inp)");
+    }
+    if (!seen.insert(path).second) return Fail(kExitUsage, "-o " + path + ": given twice");
+    to_check.push_back(path);
+  }
+  if (!command.stats_json.empty()) {
+    if (seen.count(command.stats_json) != 0) {
+      return Fail(kExitUsage, "--stats-json " + command.stats_json + ": also given as -o");
+    }
+    to_check.push_back(command.stats_json);
+  }
+  if (int code = CheckOutputs(to_check); code != kExitOk) return code;
+
+  // 2. The model and the optional DRM edits.
+  int exit_code = kExitOk;
+  auto loaded = LoadModel(command.model_path, &exit_code);
+  if (!loaded) return exit_code;
+
+  GenerateOptions options;
+  if (!command.drm_path.empty()) {
+    auto text = ReadWholeFile(command.drm_path);
+    if (!text) return FailWith(text.error(), "");
+    auto drm_message = convert::ParseDividedModelJson(*text);
+    if (!drm_message) return FailWith(drm_message.error(), command.drm_path);
+    auto drm = convert::DrmFromProto(*drm_message, "drm");
+    if (!drm) return FailWith(drm.error(), command.drm_path);
+    options.drm_edits = std::move(*drm);
+  } else if (loaded->request.has_drm()) {
+    auto drm = convert::DrmFromProto(loaded->request.drm(), "drm");
+    if (!drm) return FailWith(drm.error(), command.model_path);
+    options.drm_edits = std::move(*drm);
+  }
+
+  // 3. Mesh.
+  ProgressLine progress(ProgressWanted(common));
+  const RunContext ctx = MakeContext(common, &progress);
+  auto result = GenerateMesh(loaded->model, options, ctx);
+  progress.Clear();
+  if (!result) {
+    const std::string context = result.error().code == ErrorCode::kInvalidArgument
+                                    ? (command.drm_path.empty() ? command.model_path : command.model_path + " / " + command.drm_path)
+                                    : std::string();
+    return FailWith(result.error(), context);
+  }
+  const MeshResult& mesh_result = *result;
+
+  // 4. Outputs: each file is written to a temporary and renamed, so none is half-written.
+  std::vector<std::string> written;
+  if (!command.outputs.empty()) {
+    const std::vector<double> scaled_jacobian = ScaledJacobians(mesh_result.mesh);
+    io::WriteOptions write_options;
+    write_options.msh = command.binary ? io::MshEncoding::kBinary : io::MshEncoding::kAscii;
+    for (const std::string& path : command.outputs) {
+      if (Interrupted(common)) {
+        std::cerr << "hexmesh: interrupted" << std::endl;
+        return kExitInterrupted;
+      }
+      progress.Update("write", 0.0, path);
+      Status s = io::WriteMeshFile(path, mesh_result.mesh, scaled_jacobian, write_options);
+      progress.Clear();
+      if (!s) {
+        const bool io_failure = s.error().message.rfind("cannot write", 0) == 0;
+        return io_failure ? Fail(kExitIoErr, s.error().message) : FailWith(s.error(), path);
+      }
+      written.push_back(path);
+    }
+  }
+
+  const v1::QualityReport report = convert::QualityToProto(mesh_result, loaded->model.name);
+  if (!command.stats_json.empty()) {
+    Status s = WriteFileAtomic(command.stats_json, convert::ToJson(report, convert::JsonNames::kProtoNames));
+    if (!s) return Fail(kExitIoErr, s.error().message);
+    written.push_back(command.stats_json);
+  }
+
+  PrintQualityTable(std::cout, report, written);
+  std::cout.flush();
+  return Interrupted(common) ? kExitInterrupted : kExitOk;
+}
+
+int RunRecognize(const RecognizeCommand& command, const CommonOptions& common) {
+  if (int code = CheckOutputs({command.output}); code != kExitOk) return code;
+
+  int exit_code = kExitOk;
+  auto loaded = LoadModel(command.model_path, &exit_code);
+  if (!loaded) return exit_code;
+
+  if (Status s = ValidateModel(loaded->model); !s) return FailWith(s.error(), command.model_path);
+
+  ProgressLine progress(ProgressWanted(common));
+  const RunContext ctx = MakeContext(common, &progress);
+  auto recognition = RecognizeShapes(loaded->model, RecognizeOptions{}, ctx);
+  progress.Clear();
+  if (!recognition) {
+    return FailWith(recognition.error(),
+                    recognition.error().code == ErrorCode::kInvalidArgument ? command.model_path : std::string());
+  }
+
+  Status s = WriteFileAtomic(command.output, convert::ToJson(convert::DrmToProto(recognition->drm)));
+  if (!s) return Fail(kExitIoErr, s.error().message);
+
+  PrintDrmSummary(std::cout, loaded->model.name, *recognition, command.output);
+  std::cout.flush();
+  return Interrupted(common) ? kExitInterrupted : kExitOk;
+}
+
+}  // namespace hexmesh::cli

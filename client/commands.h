@@ -1,0 +1,33 @@
+// The CLI's subcommands. Each returns a process exit code (client/exit_codes.h) and prints
+// errors on stderr as "hexmesh: error: ...".
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+namespace hexmesh::cli {
+
+struct CommonOptions {
+  bool quiet = false;   // no progress or log lines on stderr
+  int verbose = 0;      // 1: info log lines on stderr, 2: debug too
+  const std::atomic<bool>* cancel = nullptr;  // raised by SIGINT / SIGTERM
+};
+
+struct MeshCommand {
+  std::string model_path;
+  std::vector<std::string> outputs;  // .msh / .vtu / .inp
+  bool binary = false;               // binary .msh
+  std::string stats_json;            // "" = none
+  std::string drm_path;              // "" = none: use MeshRequest.drm if set
+};
+
+struct RecognizeCommand {
+  std::string model_path;
+  std::string output;  // the DRM JSON
+};
+
+int RunMesh(const MeshCommand& command, const CommonOptions& common);
+int RunRecognize(const RecognizeCommand& command, const CommonOptions& common);
+
+}  // namespace hexmesh::cli

@@ -1,0 +1,36 @@
+// The CLI's exit codes (sysexits-style; documented in README.md and `hexmesh --help`).
+#pragma once
+
+#include "core/result.h"
+
+namespace hexmesh::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitUsage = 2;          // bad command line
+inline constexpr int kExitDataErr = 65;       // input file unreadable or invalid (INVALID_ARGUMENT)
+inline constexpr int kExitBudget = 72;        // element budget exceeded (64 + RESOURCE_EXHAUSTED 8)
+inline constexpr int kExitIoErr = 74;         // an output file cannot be written
+inline constexpr int kExitInternal = 77;      // a bug in hexmesh (INTERNAL)
+inline constexpr int kExitInterrupted = 130;  // SIGINT / SIGTERM
+
+constexpr int ExitCodeFor(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kInvalidArgument: return kExitDataErr;
+    case ErrorCode::kResourceExhausted: return kExitBudget;
+    case ErrorCode::kCancelled: return kExitInterrupted;
+    case ErrorCode::kInternal: return kExitInternal;
+  }
+  return kExitInternal;
+}
+
+inline constexpr const char* kExitCodesHelp =
+    "Exit codes:\n"
+    "  0    done\n"
+    "  2    usage error (bad option, unknown output extension)\n"
+    "  65   the input file is unreadable or invalid (bad JSON, a field the core rejects)\n"
+    "  72   the element budget (density.maxElements) would be exceeded\n"
+    "  74   an output file cannot be written\n"
+    "  77   internal error (a bug in hexmesh)\n"
+    "  130  interrupted\n";
+
+}  // namespace hexmesh::cli

@@ -1,0 +1,103 @@
+// hexmesh: the command-line client. `hexmesh mesh` meshes a model file and writes
+// .msh / .vtu / .inp files and a quality report; `hexmesh recognize` writes the divided
+// rectangular model for editing. See README.md and `hexmesh --help`.
+#include <csignal>
+
+#include <atomic>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "client/commands.h"
+#include "client/exit_codes.h"
+
+namespace {
+
+std::atomic<bool> g_cancel{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+
+extern "C" void OnSignal(int signal) {
+  g_cancel.store(true, std::memory_order_relaxed);
+  // A second signal ends the process at once.
+  std::signal(signal, SIG_DFL);
+}
+
+void InstallSignalHandlers() {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+}
+
+constexpr const char* kServerNotYet =
+    "--server is not available yet: the gRPC mesh server comes with the next release; "
+    "meshing runs locally (--local, the default)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hexmesh::cli;
+
+  CLI::App app{"hexmesh: all-hexahedral finite-element meshes from box and prism models\n"
+               "(shape recognition -> divided rectangular model -> 27-tree with conforming templates)",
+               "hexmesh"};
+  app.footer(std::string("\n") + kExitCodesHelp);
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "hexmesh 0.1.0");
+
+  CommonOptions common;
+  common.cancel = &g_cancel;
+  bool server = false;
+  bool local = false;
+
+  auto add_common = [&](CLI::App* sub) {
+    sub->add_flag("--local", local, "Mesh in this process (the default; a server comes later)");
+    sub->add_flag("--server", server, "Not available yet")->group("");  // hidden: rejected below
+    sub->add_flag("-q,--quiet", common.quiet, "No progress or log lines on stderr");
+    sub->add_flag("-v,--verbose", common.verbose, "Log lines on stderr (-vv: debug too)");
+    sub->footer(std::string("\n") + kExitCodesHelp);
+  };
+
+  MeshCommand mesh;
+  CLI::App* mesh_cmd = app.add_subcommand("mesh", "Mesh a model file (MeshRequest JSON)");
+  mesh_cmd->add_option("MODEL", mesh.model_path, "Model file (JSON, see README.md)")->required();
+  mesh_cmd->add_option("-o,--output", mesh.outputs,
+                       "Mesh file to write, format by extension: .msh (Gmsh 4.1), .vtu (VTK), .inp (Abaqus); "
+                       "repeatable")
+      ->allow_extra_args(false);
+  mesh_cmd->add_flag("--binary", mesh.binary, "Write .msh files in binary (default ASCII)");
+  mesh_cmd->add_option("--stats-json", mesh.stats_json, "Write the quality report (QualityReport JSON) here");
+  mesh_cmd->add_option("--drm", mesh.drm_path,
+                       "Mesh this edited divided model (from `hexmesh recognize`) instead of the recognized one");
+  add_common(mesh_cmd);
+
+  RecognizeCommand recognize;
+  CLI::App* recognize_cmd =
+      app.add_subcommand("recognize", "Write the divided rectangular model (DRM JSON) of a model file");
+  recognize_cmd->add_option("MODEL", recognize.model_path, "Model file (JSON, see README.md)")->required();
+  recognize_cmd->add_option("-o,--output", recognize.output, "DRM file to write (DividedModel JSON)")->required();
+  add_common(recognize_cmd);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "hexmesh: error: " << e.what() << "\n"
+              << "Run 'hexmesh --help' (or 'hexmesh <command> --help') for usage." << std::endl;
+    return kExitUsage;
+  }
+
+  if (server) {
+    std::cerr << "hexmesh: error: " << kServerNotYet << std::endl;
+    return kExitUsage;
+  }
+
+  InstallSignalHandlers();
+  if (*mesh_cmd) return RunMesh(mesh, common);
+  if (*recognize_cmd) return RunRecognize(recognize, common);
+  return kExitUsage;  // unreachable: require_subcommand(1)
+}

@@ -1,0 +1,110 @@
+#include "client/report.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+
+namespace hexmesh::cli {
+namespace {
+
+std::string Fmt(const char* format, double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, v);
+  return buffer;
+}
+
+std::string G(double v) { return Fmt("%.6g", v); }
+
+std::string Pad(std::string s, std::size_t width) {
+  if (s.size() < width) s.append(width - s.size(), ' ');
+  return s;
+}
+
+std::string PadLeft(std::string s, std::size_t width) {
+  if (s.size() < width) s.insert(0, width - s.size(), ' ');
+  return s;
+}
+
+void PrintLost(std::ostream& out, const std::string& body, double exact, double drm) {
+  const double pct = exact > 0.0 ? 100.0 * (exact - drm) / exact : 0.0;
+  out << "  lost volume: body '" << body << "' " << G(exact) << " -> " << G(drm) << " ("
+      << Fmt("%.3g", pct) << "%)\n";
+}
+
+}  // namespace
+
+void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std::vector<std::string>& written) {
+  const v1::ScaledJacobianStats& sj = r.scaled_jacobian();
+  out << "mesh: " << (r.name().empty() ? std::string("(unnamed)") : r.name()) << "\n";
+  out << "  nodes            " << r.nodes() << "\n";
+  out << "  hexes            " << r.hexes() << "\n";
+  out << "  boundary quads   " << r.boundary_quads() << "\n";
+  out << "  eps_t            " << Fmt("%.4f", r.eps_t()) << "   (topological irregularity, "
+      << r.inner_nodes() << " inner nodes)\n";
+  out << "  eps_g            " << Fmt("%.4f", r.eps_g()) << "   (geometric irregularity)\n";
+  out << "  scaled Jacobian  min " << Fmt("%.4f", sj.min()) << "  mean " << Fmt("%.4f", sj.mean())
+      << "  < 0: " << sj.below_0() << "  < 0.2: " << sj.below_0_2() << "  < 0.5: " << sj.below_0_5() << "\n";
+
+  if (r.materials_size() > 0) {
+    std::size_t name_width = 4;
+    for (const auto& m : r.materials()) name_width = std::max(name_width, m.name().size());
+    out << "materials\n";
+    out << "  " << PadLeft("id", 4) << "  " << Pad("name", name_width) << "  " << PadLeft("hexes", 10) << "  "
+        << PadLeft("volume", 14) << "\n";
+    for (const auto& m : r.materials()) {
+      out << "  " << PadLeft(std::to_string(m.material()), 4) << "  " << Pad(m.name(), name_width) << "  "
+          << PadLeft(std::to_string(m.hexes()), 10) << "  " << PadLeft(G(m.volume()), 14) << "\n";
+    }
+  }
+  if (r.stage_seconds_size() > 0) {
+    double total = 0.0;
+    out << "stages (s)\n";
+    for (const auto& s : r.stage_seconds()) {
+      out << "  " << Pad(s.stage(), 16) << " " << Fmt("%8.3f", s.seconds()) << "\n";
+      total += s.seconds();
+    }
+    out << "  " << Pad("total", 16) << " " << Fmt("%8.3f", total) << "\n";
+  }
+  if (r.warnings_size() > 0 || r.lost_volume_size() > 0) {
+    out << "warnings\n";
+    for (const auto& w : r.warnings()) out << "  " << w << "\n";
+    for (const auto& l : r.lost_volume()) PrintLost(out, l.body(), l.exact_volume(), l.drm_volume());
+  }
+  if (!written.empty()) {
+    out << "written\n";
+    for (const auto& path : written) out << "  " << path << "\n";
+  }
+}
+
+void PrintDrmSummary(std::ostream& out, const std::string& name, const Recognition& recognition,
+                     const std::string& written) {
+  static constexpr const char* kAxisNames[3] = {"x", "y", "z"};
+  const DividedModel& drm = recognition.drm;
+  out << "divided model: " << (name.empty() ? std::string("(unnamed)") : name) << "\n";
+  std::size_t blocks = 1;
+  long long cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    const AxisPlanes& axis = drm.axes[static_cast<std::size_t>(a)];
+    long long divisions = 0;
+    for (int d : axis.divisions) divisions += d;
+    blocks *= drm.blocks(a);
+    cells *= divisions;
+    out << "  " << kAxisNames[a] << ": " << axis.planes.size() << " planes, " << drm.blocks(a) << " blocks, "
+        << divisions << " base cells\n";
+    out << "     planes   ";
+    for (double p : axis.planes) out << " " << G(p);
+    out << "\n     divisions";
+    for (int d : axis.divisions) out << " " << d;
+    out << "\n";
+  }
+  out << "  blocks           " << blocks << "\n";
+  out << "  base cells       " << cells << "\n";
+  out << "  merged planes    " << recognition.merged_planes << "\n";
+  if (!recognition.lost.empty()) {
+    out << "warnings\n";
+    for (const LostVolume& l : recognition.lost) PrintLost(out, l.body, l.exact_volume, l.drm_volume);
+  }
+  if (!written.empty()) out << "written\n  " << written << "\n";
+}
+
+}  // namespace hexmesh::cli

@@ -1,0 +1,22 @@
+// Human-readable summaries printed by the CLI on stdout.
+#pragma once
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "core/pipeline.h"
+#include "hexmesh/v1/mesh.pb.h"
+
+namespace hexmesh::cli {
+
+// The quality table of `hexmesh mesh`: counts, eps_t, eps_g, scaled Jacobian, materials,
+// stage times, warnings (incl. lost volume by body) and the files written.
+void PrintQualityTable(std::ostream& out, const v1::QualityReport& report,
+                       const std::vector<std::string>& written);
+
+// The summary of `hexmesh recognize`: planes and divisions per axis, blocks, lost volume.
+void PrintDrmSummary(std::ostream& out, const std::string& name, const Recognition& recognition,
+                     const std::string& written);
+
+}  // namespace hexmesh::cli

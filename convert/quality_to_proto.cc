@@ -1,0 +1,68 @@
+#include "convert/quality_to_proto.h"
+
+#include <cstdint>
+#include <limits>
+
+namespace hexmesh::convert {
+namespace {
+
+std::uint32_t U32(std::uint64_t v) {
+  constexpr std::uint64_t kMax = std::numeric_limits<std::uint32_t>::max();
+  return static_cast<std::uint32_t>(v > kMax ? kMax : v);
+}
+
+}  // namespace
+
+v1::QualityReport QualityToProto(const QualityReport& quality, const std::string& name,
+                                 const std::vector<LostVolume>& lost,
+                                 const RefinementFigures& refinement) {
+  v1::QualityReport out;
+  out.set_name(name);
+  out.set_nodes(U32(quality.nodes));
+  out.set_hexes(U32(quality.hexes));
+  out.set_boundary_quads(U32(quality.boundary_quads));
+  out.set_inner_nodes(U32(quality.inner_nodes));
+  out.set_eps_t(quality.eps_t);
+  out.set_eps_g(quality.eps_g);
+
+  v1::ScaledJacobianStats* sj = out.mutable_scaled_jacobian();
+  sj->set_min(quality.scaled_jacobian.min);
+  sj->set_mean(quality.scaled_jacobian.mean);
+  for (std::uint64_t count : quality.scaled_jacobian.histogram) sj->add_histogram(U32(count));
+  sj->set_below_0(U32(quality.scaled_jacobian.below_0));
+  sj->set_below_0_2(U32(quality.scaled_jacobian.below_0_2));
+  sj->set_below_0_5(U32(quality.scaled_jacobian.below_0_5));
+
+  for (const MaterialStats& m : quality.materials) {
+    v1::MaterialStats* pm = out.add_materials();
+    pm->set_material(m.material);
+    pm->set_name(m.name);
+    pm->set_hexes(U32(m.hexes));
+    pm->set_volume(m.volume);
+  }
+  for (const auto& [stage, seconds] : quality.stage_seconds) {
+    v1::StageSeconds* ps = out.add_stage_seconds();
+    ps->set_stage(stage);
+    ps->set_seconds(seconds);
+  }
+  for (const std::string& w : quality.warnings) out.add_warnings(w);
+  for (const LostVolume& l : lost) {
+    v1::LostVolume* pl = out.add_lost_volume();
+    pl->set_body(l.body);
+    pl->set_exact_volume(l.exact_volume);
+    pl->set_drm_volume(l.drm_volume);
+  }
+
+  v1::RefinementStats* pr = out.mutable_refinement();
+  for (int cells : refinement.base_cells) pr->add_base_cells(cells < 0 ? 0u : static_cast<std::uint32_t>(cells));
+  pr->set_leaves(U32(refinement.leaves));
+  for (std::uint64_t n : refinement.leaves_per_level) pr->add_leaves_per_level(U32(n));
+  pr->set_closure_refinements(U32(refinement.closure_refinements));
+  return out;
+}
+
+v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name) {
+  return QualityToProto(result.quality, name, result.recognition.lost, result.refinement);
+}
+
+}  // namespace hexmesh::convert
