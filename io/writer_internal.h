@@ -1,0 +1,85 @@
+// Pieces shared by the mesh writers; not part of hexmesh::io's public API (tests use them).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <ostream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/hex_mesh.h"
+#include "core/result.h"
+
+namespace hexmesh::io::internal {
+
+// A buffered writer in front of an ostream: text, numbers (shortest round-trip form for
+// doubles) and raw bytes in host byte order. Much faster than operator<< for big meshes.
+class OutBuffer {
+ public:
+  explicit OutBuffer(std::ostream& out);
+  OutBuffer(const OutBuffer&) = delete;
+  OutBuffer& operator=(const OutBuffer&) = delete;
+  ~OutBuffer();
+
+  void Text(std::string_view s);
+  void Char(char c);
+  void Int(std::int64_t v);
+  void UInt(std::uint64_t v);
+  void Double(double v);
+  void Bytes(const void* data, std::size_t n);
+  template <class T>
+  void Raw(const T& v) {
+    Bytes(&v, sizeof v);
+  }
+  // Flushes into the stream; an error if the stream has failed at any point.
+  Status Finish();
+
+ private:
+  void Flush();
+  char* Room(std::size_t n);
+
+  std::ostream& out_;
+  std::vector<char> buf_;
+  std::size_t used_ = 0;
+};
+
+// Element indices grouped by key: group g holds members[begin[g] .. begin[g + 1]),
+// ascending.
+struct Groups {
+  std::vector<std::size_t> begin;
+  std::vector<std::uint32_t> members;
+  std::size_t count() const { return begin.empty() ? 0 : begin.size() - 1; }
+  std::size_t size(std::size_t g) const { return begin[g + 1] - begin[g]; }
+  const std::uint32_t* data(std::size_t g) const { return members.data() + begin[g]; }
+};
+
+struct MeshIndex {
+  Groups hexes_by_region;  // group g: the hexes of mesh.regions[g]
+  Groups quads_by_tag;     // group g: the quads of mesh.boundary_tags[g]
+};
+
+// Checks the invariants of core/hex_mesh.h that the writers rely on and groups the
+// elements. kInternal naming the first broken invariant.
+Result<MeshIndex> IndexMesh(const HexMesh& mesh);
+
+// Names as written (see io/mesh_writers.h).
+std::string RegionName(const Region& region);
+std::string TagName(const BoundaryTag& tag);
+std::string AbaqusName(const std::string& name);
+
+// The hex face a boundary quad lies on.
+struct QuadOwner {
+  std::uint32_t hex = 0;
+  int face = 0;  // index into hex::kFaceCorners
+};
+
+// For every quad, the hex having it as a face (of material_a for an interface tag).
+// kInternal when a quad is no such hex's face.
+Result<std::vector<QuadOwner>> FindQuadOwners(const HexMesh& mesh);
+
+// Abaqus C3D8 face label number (1..6 for S1..S6) of canonical face f (hex::kFaceCorners).
+int AbaqusFaceNumber(int face);
+
+}  // namespace hexmesh::io::internal
