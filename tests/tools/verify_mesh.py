@@ -1,0 +1,1075 @@
+#!/usr/bin/python3
+"""Independent verification of hexmesh output files.
+
+    verify_mesh.py MESH... [--model MODEL.json] [--stats-json STATS.json] [--drm DRM.json]
+                   [--min-sj 0.3] [--no-refine-far D] [--no-gmsh] [--quiet]
+
+Reads each mesh (.msh, .vtu, .inp) with meshio -- and a .msh with Gmsh's own reader too --
+and checks it with numpy code written from the definitions, not from hexmesh's C++:
+
+  * every cell is an 8-node hexahedron (a .msh may also carry 4-node boundary quads);
+  * conformity: every quad face (sorted node tuple) is shared by at most 2 hexes, and every
+    face used once lies on the domain box (MODEL's domain.box, else the points' bounding
+    box); no unused or duplicate nodes;
+  * Verdict's hex scaled Jacobian > 0 everywhere and its minimum >= --min-sj;
+  * .msh / .inp boundary: every boundary quad / element-face surface entry is a hex face,
+    every domain-box face is tagged exactly once, every face between two materials is
+    tagged exactly once;
+  * with --stats-json: node / hex / boundary-quad / inner-node counts, eps_t, eps_g, the
+    scaled Jacobian min / mean / histogram and per-material hex counts and volumes
+    (exact trilinear volume: 2x2x2 Gauss of det J), 1e-9 relative for counts and volumes,
+    1e-6 for the qualities;
+  * with --model: the exact volume of every material from the model (axis-aligned bodies,
+    later bodies override earlier ones; exact rasterization on all body-face planes), 1e-9
+    relative; the bubbles (every hex whose centroid is within a bubble's radius has all
+    edges <= its size; body-vertex bubbles too);
+  * with --drm (a DRM JSON as `hexmesh recognize` writes and `hexmesh mesh --drm` reads):
+    each hex lies inside one DRM block and has that block's material, and the material
+    volumes are those of the DRM blocks (instead of the model's bodies);
+  * with --no-refine-far D: a hex whose centroid is farther than D from every bubble and
+    every body vertex is refined at most one level: max edge >= base edge / 3.0001, the base
+    edge being (interval length / divisions) of the DRM interval holding the centroid,
+    largest over the three axes (divisions = ceil(length / baseSize) without --drm).
+
+Several meshes of one run are also compared with each other. Exits 0 when every check
+passes, 1 with a list of failures otherwise, 2 on bad usage or unreadable files.
+"""
+
+import argparse
+import json
+import math
+import os
+import re
+import sys
+import time
+
+import numpy as np
+
+# Canonical hexahedron numbering (Gmsh's and VTK's, and Abaqus C3D8's): corners 0-3 on the
+# bottom counter-clockwise seen from +z, 4-7 above them.
+CORNER_REF = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                       [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], dtype=float)
+# Gmsh's edge table for the hexahedron.
+HEX_EDGES = np.array([[0, 1], [0, 3], [0, 4], [1, 2], [1, 5], [2, 3],
+                      [2, 6], [3, 7], [4, 5], [4, 7], [5, 6], [6, 7]])
+# The six faces as corner cycles (-x, +x, -y, +y, -z, +z).
+HEX_FACES = np.array([[0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4],
+                      [2, 3, 7, 6], [0, 3, 2, 1], [4, 5, 6, 7]])
+# Verdict's corner frames: the three edge neighbours of each corner, right-handed.
+CORNER_FRAMES = np.array([[1, 3, 4], [2, 0, 5], [3, 1, 6], [0, 2, 7],
+                          [7, 5, 0], [4, 6, 1], [5, 7, 2], [6, 4, 3]])
+# Abaqus C3D8 faces S1..S6, 1-based node numbers as in the Abaqus manual.
+ABAQUS_FACES = np.array([[1, 2, 3, 4], [5, 8, 7, 6], [1, 5, 6, 2],
+                         [2, 6, 7, 3], [3, 7, 8, 4], [4, 8, 5, 1]]) - 1
+
+REL_COUNT_VOLUME = 1e-9
+ABS_QUALITY = 1e-6
+
+
+class Failures:
+    def __init__(self):
+        self.items = []
+
+    def add(self, where, message):
+        self.items.append(f"{where}: {message}")
+
+    def check(self, ok, where, message):
+        if not ok:
+            self.add(where, message)
+        return ok
+
+
+def close(a, b, rel):
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-300)
+
+
+# ----------------------------------------------------------------------------- model
+
+def get(obj, *names, default=None):
+    """obj[name] for the first of `names` present (protobuf JSON accepts both spellings)."""
+    for n in names:
+        if isinstance(obj, dict) and n in obj:
+            return obj[n]
+    return default
+
+
+def num(v, default=0.0):
+    return default if v is None else float(v)
+
+
+def point(p):
+    p = p or {}
+    return np.array([num(p.get("x")), num(p.get("y")), num(p.get("z"))])
+
+
+AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
+# (u, v) plane axes per prism axis: (x, y) for Z, (y, z) for X, (z, x) for Y.
+UV_AXES = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
+
+
+class Model:
+    def __init__(self, data):
+        dom = data.get("domain", {})
+        box = dom.get("box", {})
+        self.lo = point(box.get("min"))
+        self.hi = point(box.get("max"))
+        self.domain_material = int(dom.get("material", 0))
+        self.domain_name = dom.get("name", "")
+        self.bodies = []
+        for b in data.get("bodies", []):
+            body = {"name": b.get("name", ""), "material": int(b.get("material", 0))}
+            if "box" in b:
+                body["kind"] = "box"
+                body["lo"] = point(b["box"].get("min"))
+                body["hi"] = point(b["box"].get("max"))
+            elif "prism" in b:
+                p = b["prism"]
+                body["kind"] = "prism"
+                body["axis"] = AXIS_INDEX[p["axis"]]
+                body["low"] = num(p.get("low"))
+                body["high"] = num(p.get("high"))
+                body["outline"] = np.array([[num(q.get("u")), num(q.get("v"))]
+                                            for q in p.get("outline", [])])
+            else:
+                raise ValueError(f"body {body['name']!r} has no box or prism")
+            self.bodies.append(body)
+        den = data.get("density", {})
+        self.base_size = num(get(den, "baseSize", "base_size"))
+        self.bubbles = []
+        for bb in den.get("bubbles", []):
+            self.bubbles.append((point(bb.get("center")), num(bb.get("radius")), num(bb.get("size"))))
+        vb = get(den, "vertexBubbles", "vertex_bubbles", default={}) or {}
+        self.vertex_radius = num(vb.get("radius"))
+        self.vertex_size = num(vb.get("size"))
+
+    def names(self):
+        """material id -> name (the domain's, then the first body of that material)."""
+        out = {self.domain_material: self.domain_name}
+        for b in self.bodies:
+            out.setdefault(b["material"], b["name"])
+        return out
+
+    def body_vertices(self):
+        verts = []
+        for b in self.bodies:
+            if b["kind"] == "box":
+                for r in CORNER_REF:
+                    verts.append(b["lo"] + r * (b["hi"] - b["lo"]))
+            else:
+                a = b["axis"]
+                ua, va = UV_AXES[a]
+                for u, v in b["outline"]:
+                    for w in (b["low"], b["high"]):
+                        p = np.zeros(3)
+                        p[a], p[ua], p[va] = w, u, v
+                        verts.append(p)
+        return np.array(verts).reshape(-1, 3)
+
+    def all_bubbles(self):
+        out = list(self.bubbles)
+        if self.vertex_radius > 0:
+            for v in self.body_vertices():
+                out.append((v, self.vertex_radius, self.vertex_size))
+        return out
+
+    def planes(self):
+        """Per axis, the sorted distinct body-face coordinates inside the domain."""
+        coords = [[self.lo[a], self.hi[a]] for a in range(3)]
+        for b in self.bodies:
+            if b["kind"] == "box":
+                for a in range(3):
+                    coords[a] += [b["lo"][a], b["hi"][a]]
+            else:
+                a = b["axis"]
+                ua, va = UV_AXES[a]
+                coords[a] += [b["low"], b["high"]]
+                coords[ua] += list(b["outline"][:, 0])
+                coords[va] += list(b["outline"][:, 1])
+        out = []
+        for a in range(3):
+            c = np.unique(np.array(coords[a], dtype=float))
+            out.append(c[(c >= self.lo[a]) & (c <= self.hi[a])])
+        return out
+
+    def block_materials(self, planes):
+        """Material of every block of the plane grid (override rule), shape (nx, ny, nz)."""
+        centres = [0.5 * (p[1:] + p[:-1]) for p in planes]
+        mat = np.full([len(c) for c in centres], self.domain_material, dtype=np.int64)
+        for b in self.bodies:
+            if b["kind"] == "box":
+                m = [(centres[a] > b["lo"][a]) & (centres[a] < b["hi"][a]) for a in range(3)]
+                mask = m[0][:, None, None] & m[1][None, :, None] & m[2][None, None, :]
+            else:
+                a = b["axis"]
+                ua, va = UV_AXES[a]
+                along = (centres[a] > b["low"]) & (centres[a] < b["high"])
+                inside = point_in_polygon(centres[ua], centres[va], b["outline"])  # (nu, nv)
+                if ua > va:
+                    inside = inside.T
+                inside = np.expand_dims(inside, a)
+                shape = [1, 1, 1]
+                shape[a] = len(along)
+                mask = inside & along.reshape(shape)
+            mat[np.broadcast_to(mask, mat.shape)] = b["material"]
+        return mat
+
+
+def point_in_polygon(us, vs, outline):
+    """Even-odd rule for every (u, v) of the grid us x vs; no point lies on an edge."""
+    pu = us[:, None]
+    pv = vs[None, :]
+    inside = np.zeros((len(us), len(vs)), dtype=bool)
+    n = len(outline)
+    for i in range(n):
+        u1, v1 = outline[i]
+        u2, v2 = outline[(i + 1) % n]
+        if v1 == v2:
+            continue
+        crosses = (v1 > pv) != (v2 > pv)
+        u_at = u1 + (u2 - u1) * (pv - v1) / (v2 - v1)
+        inside ^= crosses & (pu < u_at)
+    return inside
+
+
+def block_volumes(planes, mat):
+    w = [np.diff(p) for p in planes]
+    vol = w[0][:, None, None] * w[1][None, :, None] * w[2][None, None, :]
+    out = {}
+    for m in np.unique(mat):
+        out[int(m)] = float(vol[mat == m].sum())
+    return out
+
+
+class Drm:
+    def __init__(self, data):
+        axes = data["axes"]
+        self.planes = [np.array([float(x) for x in ax.get("planes", [])]) for ax in axes]
+        self.divisions = [np.array([int(x) for x in ax.get("divisions", [])]) for ax in axes]
+        nx, ny, nz = (len(p) - 1 for p in self.planes)
+        bm = np.array(get(data, "blockMaterial", "block_material", default=[]), dtype=np.int64)
+        # x fastest: index = i + nx * (j + ny * k)
+        self.mat = bm.reshape(nz, ny, nx).transpose(2, 1, 0)
+
+
+# ----------------------------------------------------------------------------- reading
+
+class MeshData:
+    """A mesh as read from one file: points, hexes (H, 8), hex materials and names."""
+
+    def __init__(self, path):
+        self.path = path
+        self.points = None
+        self.hexes = None
+        self.material = None
+        self.material_names = {}     # material -> name, as the file names it
+        self.quads = None            # (Q, 4) boundary quads (.msh) or surface faces (.inp)
+        self.quad_tag = None
+        self.tag_names = {}          # tag -> name
+        self.file_sj = None          # .vtu scaled_jacobian cell data
+        self.face_based = False      # .inp: quads are (hex, face) based
+
+
+def read_mesh(path, fails, material_of_name):
+    import meshio
+    mesh = meshio.read(path)
+    d = MeshData(path)
+    d.points = np.asarray(mesh.points, dtype=float)
+    if d.points.ndim != 2 or d.points.shape[1] != 3:
+        fails.add(path, f"points have shape {d.points.shape}, not (N, 3)")
+    ext = os.path.splitext(path)[1].lower()
+    hex_blocks, quad_blocks = [], []
+    for i, block in enumerate(mesh.cells):
+        if block.type == "hexahedron":
+            hex_blocks.append(i)
+        elif block.type == "quad" and ext == ".msh":
+            quad_blocks.append(i)
+        else:
+            fails.add(path, f"cell block {i} has {len(block.data)} cells of type {block.type!r}; "
+                            "only 8-node hexahedra (and .msh boundary quads) are allowed")
+    if not hex_blocks:
+        fails.add(path, "no hexahedra")
+        d.hexes = np.zeros((0, 8), dtype=np.int64)
+    else:
+        d.hexes = np.concatenate([np.asarray(mesh.cells[i].data, dtype=np.int64) for i in hex_blocks])
+
+    if ext == ".msh":
+        phys = mesh.cell_data.get("gmsh:physical")
+        if phys is None:
+            fails.add(path, "no physical tags")
+            d.material = np.zeros(len(d.hexes), dtype=np.int64)
+        else:
+            d.material = np.concatenate([np.asarray(phys[i], dtype=np.int64) for i in hex_blocks]) \
+                if hex_blocks else np.zeros(0, dtype=np.int64)
+            if quad_blocks:
+                d.quads = np.concatenate([np.asarray(mesh.cells[i].data, dtype=np.int64) for i in quad_blocks])
+                d.quad_tag = np.concatenate([np.asarray(phys[i], dtype=np.int64) for i in quad_blocks])
+            else:
+                d.quads = np.zeros((0, 4), dtype=np.int64)
+                d.quad_tag = np.zeros(0, dtype=np.int64)
+        for name, (tag, dim) in mesh.field_data.items():
+            if dim == 3:
+                d.material_names[int(tag)] = name
+            elif dim == 2:
+                d.tag_names[int(tag)] = name
+    elif ext == ".vtu":
+        if "material" not in mesh.cell_data:
+            fails.add(path, "no 'material' cell data")
+            d.material = np.zeros(len(d.hexes), dtype=np.int64)
+        else:
+            d.material = np.concatenate([np.asarray(mesh.cell_data["material"][i], dtype=np.int64)
+                                         for i in hex_blocks])
+        if "scaled_jacobian" not in mesh.cell_data:
+            fails.add(path, "no 'scaled_jacobian' cell data")
+        else:
+            d.file_sj = np.concatenate([np.asarray(mesh.cell_data["scaled_jacobian"][i], dtype=float)
+                                        for i in hex_blocks])
+    elif ext == ".inp":
+        read_inp_sets(path, mesh, hex_blocks, d, fails, material_of_name)
+    else:
+        raise ValueError(f"{path}: unknown mesh extension")
+    return d
+
+
+def abaqus_name(name):
+    """The Abaqus label rule of hexmesh's writer: [A-Za-z0-9_] kept, else '_'; 'N_' before
+    a name that does not start with a letter; at most 80 characters."""
+    out = "".join(c if (c.isascii() and c.isalnum()) else "_" for c in name)
+    if not out or not out[0].isalpha():
+        out = "N_" + out
+    return out[:80]
+
+
+def read_inp_sets(path, mesh, hex_blocks, d, fails, material_of_name):
+    # Element sets -> materials (by name), cells of the hex blocks in file order.
+    n = len(d.hexes)
+    offsets = np.cumsum([0] + [len(mesh.cells[i].data) for i in hex_blocks])
+    d.material = np.full(n, -1, dtype=np.int64)
+    label_to_material = {}
+    for name, m in material_of_name.items():
+        label_to_material.setdefault(abaqus_name(name).lower(), m)
+    next_synthetic = -2
+    for set_name, per_block in mesh.cell_sets.items():
+        m = label_to_material.get(set_name.lower())
+        if m is None:
+            base = re.sub(r"_(\d+)$", "", set_name)
+            if base != set_name and base.lower() in label_to_material:
+                m = int(set_name.rsplit("_", 1)[1])
+        if m is None:
+            if material_of_name:
+                fails.add(path, f"ELSET {set_name!r} matches no material name of the model/stats")
+            m = next_synthetic
+            next_synthetic -= 1
+        d.material_names[m] = set_name
+        for k, bi in enumerate(hex_blocks):
+            ids = np.asarray(per_block[bi], dtype=np.int64) if bi < len(per_block) else np.zeros(0, np.int64)
+            idx = ids + offsets[k]
+            if np.any(d.material[idx] != -1):
+                fails.add(path, f"ELSET {set_name!r} overlaps another element set")
+            d.material[idx] = m
+    missing = int(np.count_nonzero(d.material == -1))
+    fails.check(missing == 0, path, f"{missing} elements are in no ELSET")
+
+    # Element-face surfaces, which meshio does not read: parse them here.
+    faces, tags, names = [], [], {}
+    current = None
+    elem_index = None
+    with open(path) as f:
+        for line in f:
+            if line.startswith("**"):
+                continue
+            if line.startswith("*"):
+                current = None
+                kw = line.upper()
+                if kw.startswith("*SURFACE"):
+                    params = dict((p.split("=", 1) + [""])[:2] for p in
+                                  (q.strip() for q in line.strip().split(",")[1:]))
+                    params = {k.upper(): v for k, v in params.items()}
+                    if params.get("TYPE", "ELEMENT").upper() != "ELEMENT":
+                        fails.add(path, f"surface {line.strip()!r} is not element based")
+                        continue
+                    current = len(names) + 1
+                    names[current] = params.get("NAME", f"surface{current}")
+                continue
+            if current is not None and line.strip():
+                e, s = (x.strip() for x in line.split(","))
+                faces.append((int(e), int(s.upper().lstrip("S"))))
+                tags.append(current)
+    if faces:
+        if elem_index is None:
+            # meshio keeps the file's element order: element number -> row.
+            elem_numbers = read_inp_element_numbers(path)
+            elem_index = {num_: i for i, num_ in enumerate(elem_numbers)}
+        fa = np.array(faces, dtype=np.int64)
+        rows = np.array([elem_index.get(e, -1) for e in fa[:, 0]], dtype=np.int64)
+        bad = (rows < 0) | (fa[:, 1] < 1) | (fa[:, 1] > 6)
+        if np.any(bad):
+            fails.add(path, f"{int(bad.sum())} surface entries name unknown elements or faces")
+        rows, fa, tag_arr = rows[~bad], fa[~bad], np.array(tags, dtype=np.int64)[~bad]
+        d.quads = d.hexes[rows[:, None], ABAQUS_FACES[fa[:, 1] - 1]]
+        d.quad_tag = tag_arr
+        d.quad_owner = rows
+    else:
+        d.quads = np.zeros((0, 4), dtype=np.int64)
+        d.quad_tag = np.zeros(0, dtype=np.int64)
+        d.quad_owner = np.zeros(0, dtype=np.int64)
+    d.tag_names = names
+    d.face_based = True
+
+
+def read_inp_element_numbers(path):
+    numbers = []
+    in_elements = False
+    with open(path) as f:
+        for line in f:
+            if line.startswith("*"):
+                in_elements = line.upper().startswith("*ELEMENT") and not line.startswith("**")
+                continue
+            if in_elements and line.strip():
+                numbers.append(int(line.split(",", 1)[0]))
+    return numbers
+
+
+# ----------------------------------------------------------------------------- geometry
+
+class HexGeometry:
+    """Corner coordinates of every hex as three (8, H) arrays (one contiguous row per
+    corner), and per-hex figures computed with plain elementwise numpy arithmetic."""
+
+    def __init__(self, points, hexes):
+        ht = np.ascontiguousarray(hexes.T)
+        self.X = points[:, 0][ht]
+        self.Y = points[:, 1][ht]
+        self.Z = points[:, 2][ht]
+        self.count = hexes.shape[0]
+
+    def centroids(self):
+        return np.stack([self.X.mean(axis=0), self.Y.mean(axis=0), self.Z.mean(axis=0)], axis=1)
+
+    def volumes(self):
+        """Exact volume of each trilinear hex: 2x2x2 Gauss points of det J on [0,1]^3."""
+        g = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0)])
+        vol = np.zeros(self.count)
+        for gx in g:
+            for gy in g:
+                for gz in g:
+                    xi = np.array([gx, gy, gz])
+                    # N_c = prod_a (r_ca xi_a + (1 - r_ca)(1 - xi_a)); dN_c / dxi_a:
+                    f = CORNER_REF * xi + (1 - CORNER_REF) * (1 - xi)    # (8, 3)
+                    dfa = 2 * CORNER_REF - 1
+                    dN = np.stack([dfa[:, 0] * f[:, 1] * f[:, 2], f[:, 0] * dfa[:, 1] * f[:, 2],
+                                   f[:, 0] * f[:, 1] * dfa[:, 2]])     # (3, 8)
+                    # J[r][a] = d(x, y, z)_r / dxi_a
+                    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = (dN @ self.X, dN @ self.Y, dN @ self.Z)
+                    vol += (j00 * (j11 * j22 - j12 * j21) - j01 * (j10 * j22 - j12 * j20)
+                            + j02 * (j10 * j21 - j11 * j20))
+        return vol / 8.0
+
+    def scaled_jacobians(self):
+        """Verdict's hex scaled Jacobian: min over corners of det(normalized corner edges)."""
+        sj = np.full(self.count, np.inf)
+        for c in range(8):
+            e = []
+            ok = np.ones(self.count, dtype=bool)
+            for k in CORNER_FRAMES[c]:
+                dx = self.X[k] - self.X[c]
+                dy = self.Y[k] - self.Y[c]
+                dz = self.Z[k] - self.Z[c]
+                n = np.sqrt(dx * dx + dy * dy + dz * dz)
+                ok &= n > 0
+                n = np.where(n > 0, n, 1.0)
+                e.append((dx / n, dy / n, dz / n))
+            (ax, ay, az), (bx, by, bz), (cx, cy, cz) = e
+            det = ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx)
+            sj = np.minimum(sj, np.where(ok, det, 0.0))
+        return sj
+
+    def edge_lengths(self):
+        """(12, H): the length of every hex edge."""
+        out = np.empty((len(HEX_EDGES), self.count))
+        for i, (a, b) in enumerate(HEX_EDGES):
+            dx = self.X[b] - self.X[a]
+            dy = self.Y[b] - self.Y[a]
+            dz = self.Z[b] - self.Z[a]
+            out[i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+        return out
+
+
+def face_edge_indices():
+    """For each face, the indices into HEX_EDGES of its four edges."""
+    lookup = {tuple(sorted(e)): i for i, e in enumerate(HEX_EDGES.tolist())}
+    return np.array([[lookup[tuple(sorted((f[i], f[(i + 1) % 4])))] for i in range(4)]
+                     for f in HEX_FACES.tolist()])
+
+
+def geometric_irregularity(edge_len):
+    """g_i = 1 - (1/6) sum over faces of l_min / l_max of the face's four edges."""
+    total = np.zeros(edge_len.shape[1])
+    for fe in face_edge_indices():
+        l = edge_len[fe]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            total += l.min(axis=0) / l.max(axis=0)
+    return 1.0 - total / 6.0
+
+
+def sort4(a, b, c, d):
+    """Sorting network for four columns (elementwise)."""
+    a, b = np.minimum(a, b), np.maximum(a, b)
+    c, d = np.minimum(c, d), np.maximum(c, d)
+    a, c = np.minimum(a, c), np.maximum(a, c)
+    b, d = np.minimum(b, d), np.maximum(b, d)
+    b, c = np.minimum(b, c), np.maximum(b, c)
+    return a, b, c, d
+
+
+def face_keys(faces, n):
+    """Two uint64 keys per face from its sorted node tuple."""
+    f = faces.astype(np.uint64)
+    a, b, c, d = sort4(f[:, 0], f[:, 1], f[:, 2], f[:, 3])
+    n = np.uint64(n)
+    return a * n + b, c * n + d
+
+
+def group_faces(k1, k2):
+    """Sort order and, per distinct key, the first position and the count."""
+    order = np.lexsort((k2, k1))
+    a, b = k1[order], k2[order]
+    new = np.ones(len(a), dtype=bool)
+    new[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.append(starts, len(a)))
+    return order, starts, counts
+
+
+def on_box(pts, lo, hi, tol):
+    """(N, 3) bool: coordinate a of point i equals lo[a] or hi[a] (within tol)."""
+    return (np.abs(pts - lo) <= tol) | (np.abs(pts - hi) <= tol)
+
+
+def histogram_bounds(sj, tol=1e-9):
+    """Per bin: (certain count, count of values within tol of an edge that may fall in it)."""
+    def bins(v):
+        return np.clip(np.floor((v + 1.0) * 10.0).astype(np.int64), 0, 19)
+    lo, hi = bins(sj - tol), bins(sj + tol)
+    certain = np.bincount(lo[lo == hi], minlength=20)[:20]
+    maybe = np.bincount(lo[lo != hi], minlength=20)[:20] + np.bincount(hi[lo != hi], minlength=20)[:20]
+    return certain, maybe
+
+
+def count_below(sj, t, tol=1e-9):
+    return int(np.count_nonzero(sj < t - tol)), int(np.count_nonzero(sj < t + tol))
+
+
+# ----------------------------------------------------------------------------- checks
+
+class Verified:
+    """Figures of one mesh, for the comparison between files."""
+
+    def __init__(self):
+        self.nodes = 0
+        self.hexes = 0
+        self.volume = {}
+        self.counts = {}
+
+
+def verify(d, args, model, stats, drm, fails, log):
+    t0 = time.time()
+    where = os.path.basename(d.path)
+    out = Verified()
+    P_all = d.points
+    H = d.hexes
+    N = len(P_all)
+    out.nodes, out.hexes = N, len(H)
+    if len(H) == 0:
+        fails.add(where, "the mesh has no hexes")
+        return out
+    if H.min() < 0 or H.max() >= N:
+        fails.add(where, "hex node index out of range")
+        return out
+    # Nodes: all used, none duplicated.
+    used = np.zeros(N, dtype=bool)
+    used[H.ravel()] = True
+    fails.check(used.all(), where, f"{int((~used).sum())} nodes are used by no hex")
+    po = np.lexsort((P_all[:, 2], P_all[:, 1], P_all[:, 0]))
+    ps = P_all[po]
+    dup = int(np.count_nonzero(np.all(ps[1:] == ps[:-1], axis=1)))
+    fails.check(dup == 0, where, f"{dup} duplicate node positions (unmerged nodes)")
+    rows_distinct = np.sort(H, axis=1)
+    degenerate = np.any(rows_distinct[:, 1:] == rows_distinct[:, :-1], axis=1)
+    fails.check(not degenerate.any(), where, f"{int(degenerate.sum())} hexes repeat a node")
+
+    geo = HexGeometry(P_all, H)
+    if model is not None:
+        lo, hi = model.lo, model.hi
+    else:
+        lo, hi = P_all.min(axis=0), P_all.max(axis=0)
+    scale = float(np.max(hi - lo))
+    tol = 1e-12 * max(scale, 1.0)
+    if model is not None:
+        outside = np.any((P_all < lo - 1e-9 * scale) | (P_all > hi + 1e-9 * scale), axis=1)
+        fails.check(not outside.any(), where, f"{int(outside.sum())} nodes lie outside the domain box")
+
+    # Conformity: faces shared by <= 2 hexes, faces used once lie on the box.
+    faces = H[:, HEX_FACES].reshape(-1, 4)
+    k1, k2 = face_keys(faces, N)
+    order, starts, counts = group_faces(k1, k2)
+    over = counts > 2
+    fails.check(not over.any(), where, f"{int(over.sum())} faces are shared by more than 2 hexes")
+    nb_box = on_box(P_all, lo, hi, tol)
+    once = order[starts[counts == 1]]             # face rows used once
+    fnodes = faces[once]
+    on_some_plane = np.zeros(len(once), dtype=bool)
+    for a in range(3):
+        c = P_all[fnodes, a]
+        on_some_plane |= np.all(np.abs(c - lo[a]) <= tol, axis=1) | np.all(np.abs(c - hi[a]) <= tol, axis=1)
+    bad = ~on_some_plane
+    if bad.any():
+        example = P_all[fnodes[np.flatnonzero(bad)[0]]].mean(axis=0)
+        fails.add(where, f"{int(bad.sum())} faces used by one hex lie inside the domain "
+                         f"(non-conforming or a hole), e.g. around {example.tolist()}")
+    box_area = 2 * ((hi[0] - lo[0]) * (hi[1] - lo[1]) + (hi[1] - lo[1]) * (hi[2] - lo[2])
+                    + (hi[2] - lo[2]) * (hi[0] - lo[0]))
+
+    # Scaled Jacobian and volume.
+    sj = geo.scaled_jacobians()
+    vol = geo.volumes()
+    nonpos = int(np.count_nonzero(sj <= 0))
+    fails.check(nonpos == 0, where, f"{nonpos} hexes have a scaled Jacobian <= 0 (inverted or degenerate)")
+    fails.check(sj.min() >= args.min_sj, where,
+                f"min scaled Jacobian {sj.min():.6g} < threshold {args.min_sj}")
+    fails.check(np.all(vol > 0), where, f"{int((vol <= 0).sum())} hexes have volume <= 0")
+    if d.file_sj is not None:
+        if len(d.file_sj) != len(H):
+            fails.add(where, f"scaled_jacobian has {len(d.file_sj)} values for {len(H)} hexes")
+        else:
+            err = np.abs(d.file_sj - sj)
+            fails.check(err.max() <= ABS_QUALITY, where,
+                        f"file scaled_jacobian differs from the recomputed one by up to {err.max():.3g}")
+    total_volume = float(vol.sum())
+    if model is not None:
+        box_volume = float(np.prod(hi - lo))
+        fails.check(close(total_volume, box_volume, REL_COUNT_VOLUME), where,
+                    f"total hex volume {total_volume!r} != domain box volume {box_volume!r}")
+
+    # Per material.
+    mats = np.unique(d.material)
+    for m in mats:
+        sel = d.material == m
+        out.counts[int(m)] = int(sel.sum())
+        out.volume[int(m)] = float(vol[sel].sum())
+
+    # Boundary tags (.msh quads / .inp surfaces).
+    if d.quads is not None:
+        check_boundary(d, where, faces, order, starts, counts, P_all, lo, hi, tol, fails)
+
+    # eps_t, eps_g.
+    e0 = H[:, HEX_EDGES[:, 0]].ravel().astype(np.uint64)
+    e1 = H[:, HEX_EDGES[:, 1]].ravel().astype(np.uint64)
+    ekeys = np.unique(np.minimum(e0, e1) * np.uint64(N) + np.maximum(e0, e1))
+    ea, eb = (ekeys // np.uint64(N)).astype(np.int64), (ekeys % np.uint64(N)).astype(np.int64)
+    degree = np.bincount(ea, minlength=N) + np.bincount(eb, minlength=N)
+    inner = ~np.any(nb_box, axis=1)
+    n_inner = int(inner.sum())
+    eps_t = float(np.abs(degree[inner] - 6).mean()) if n_inner else 0.0
+    le = geo.edge_lengths()
+    eps_g = float(geometric_irregularity(le).mean())
+    max_edge = le.max(axis=0)
+    centroid = geo.centroids()
+
+    log(f"{where}: {N} nodes, {len(H)} hexes, "
+        f"{0 if d.quads is None else len(d.quads)} boundary faces; sj min {sj.min():.4f} "
+        f"mean {sj.mean():.4f}; eps_t {eps_t:.4f} eps_g {eps_g:.4f}; volume {total_volume:.6g}")
+    for m in mats:
+        log(f"  material {int(m)} {d.material_names.get(int(m), '?')!r}: "
+            f"{out.counts[int(m)]} hexes, volume {out.volume[int(m)]:.10g}")
+
+    if stats is not None:
+        compare_stats(d, where, stats, N, len(H), n_inner, eps_t, eps_g, sj, out, fails)
+
+    if drm is not None:
+        check_drm(d, where, drm, geo, centroid, out, fails)
+    elif model is not None:
+        check_exact_volumes(d, where, model, out, fails)
+
+    if model is not None:
+        check_bubbles(where, model, centroid, max_edge, fails)
+        if args.no_refine_far is not None:
+            check_far(where, model, drm, args.no_refine_far, centroid, max_edge, fails)
+    log(f"  checked in {time.time() - t0:.1f} s")
+    return out
+
+
+def check_boundary(d, where, faces, order, starts, counts, P_all, lo, hi, tol, fails):
+    N = len(P_all)
+    q = d.quads
+    if len(q) and (q.min() < 0 or q.max() >= N):
+        fails.add(where, "boundary quad node index out of range")
+        return
+    # Which hex faces the tagged quads are.
+    qk1, qk2 = face_keys(q, N)
+    k1, k2 = face_keys(faces, N)
+    fkeys = np.stack([k1[order[starts]], k2[order[starts]]], axis=1)   # distinct faces, sorted
+    qkeys = np.stack([qk1, qk2], axis=1)
+    # Position of each quad key among the distinct face keys (lexicographic search).
+    pos = lex_search(fkeys, qkeys)
+    found = pos >= 0
+    fails.check(found.all(), where, f"{int((~found).sum())} boundary quads are no hex face")
+    hex_of_face = order[starts] // 6                        # first hex of each distinct face
+    second = np.full(len(starts), -1, dtype=np.int64)
+    two = counts == 2
+    second[two] = order[starts[two] + 1] // 6
+    mat_first = d.material[hex_of_face]
+    mat_second = np.where(second >= 0, d.material[np.maximum(second, 0)], -1)
+    is_interface = two & (mat_first != mat_second)
+    is_boundary = counts == 1
+    is_inner_same = two & (mat_first == mat_second)
+    # Tag counts per distinct face.
+    tagged = np.bincount(pos[found], minlength=len(starts))
+    bad_boundary = is_boundary & (tagged != 1)
+    bad_interface = is_interface & (tagged != 1)
+    bad_inner = is_inner_same & (tagged != 0)
+    fails.check(not bad_boundary.any(), where,
+                f"{int(bad_boundary.sum())} domain-box faces are not tagged exactly once")
+    fails.check(not bad_interface.any(), where,
+                f"{int(bad_interface.sum())} faces between two materials are not tagged exactly once")
+    fails.check(not bad_inner.any(), where,
+                f"{int(bad_inner.sum())} faces inside one material are tagged")
+    # A tag is all domain-side or all interface.
+    qf = np.where(found, pos, 0)
+    for t in np.unique(d.quad_tag):
+        sel = (d.quad_tag == t) & found
+        kinds = set()
+        if np.any(is_boundary[qf[sel]]):
+            kinds.add("domain side")
+        if np.any(two[qf[sel]]):
+            kinds.add("interface")
+        fails.check(len(kinds) <= 1, where,
+                    f"boundary tag {int(t)} {d.tag_names.get(int(t), '')!r} mixes {sorted(kinds)} faces")
+        # A domain-side tag lies on a single side of the box.
+        if kinds == {"domain side"}:
+            pts = P_all[q[sel]]
+            sides = []
+            for a in range(3):
+                for s, v in ((0, lo[a]), (1, hi[a])):
+                    if np.all(np.abs(pts[:, :, a] - v) <= tol):
+                        sides.append(2 * a + s)
+            fails.check(len(sides) == 1, where,
+                        f"boundary tag {int(t)} {d.tag_names.get(int(t), '')!r} is not on one box side")
+        # Interface faces of an .inp surface belong to one material pair.
+    if getattr(d, "face_based", False) and hasattr(d, "quad_owner"):
+        # The owner of an interface entry: hex of the smaller material (material_a).
+        sel = found & two[qf]
+        if sel.any() and d.material.min() > 0:  # material ids known (not synthetic)
+            f_idx = qf[sel]
+            lower = np.minimum(mat_first[f_idx], mat_second[f_idx])
+            fails.check(np.all(d.material[d.quad_owner[sel]] == lower), where,
+                        "interface surface entries are not on the hex of the lower material id")
+
+
+def lex_search(sorted_keys, queries):
+    """Row index of each query (k1, k2) in the lexicographically sorted unique rows, or -1."""
+    # Combine into a structured view for searchsorted.
+    dt = np.dtype([("a", np.uint64), ("b", np.uint64)])
+    s = np.ascontiguousarray(sorted_keys).view(dt).ravel()
+    q = np.ascontiguousarray(queries).view(dt).ravel()
+    pos = np.searchsorted(s, q)
+    pos = np.minimum(pos, len(s) - 1)
+    hit = (s[pos] == q)
+    return np.where(hit, pos, -1)
+
+
+def compare_stats(d, where, stats, N, Hn, n_inner, eps_t, eps_g, sj, out, fails):
+    def st(*names, default=0):
+        return get(stats, *names, default=default)
+
+    fails.check(int(st("nodes")) == N, where, f"stats nodes {st('nodes')} != {N}")
+    fails.check(int(st("hexes")) == Hn, where, f"stats hexes {st('hexes')} != {Hn}")
+    if d.quads is not None and not d.face_based:
+        bq = int(st("boundary_quads", "boundaryQuads"))
+        fails.check(bq == len(d.quads), where, f"stats boundary_quads {bq} != {len(d.quads)}")
+    if d.quads is not None and d.face_based:
+        bq = int(st("boundary_quads", "boundaryQuads"))
+        fails.check(bq == len(d.quads), where, f"stats boundary_quads {bq} != {len(d.quads)} surface entries")
+    si = st("inner_nodes", "innerNodes", default=None)
+    if si is not None or n_inner == 0:
+        fails.check(int(si or 0) == n_inner, where, f"stats inner_nodes {si} != {n_inner}")
+    for key, mine in (("eps_t", eps_t), ("eps_g", eps_g)):
+        theirs = float(st(key, key.replace("_t", "T").replace("_g", "G")))
+        fails.check(abs(theirs - mine) <= ABS_QUALITY, where, f"stats {key} {theirs!r} != recomputed {mine!r}")
+    sjs = st("scaled_jacobian", "scaledJacobian", default={}) or {}
+    for key, mine in (("min", float(sj.min())), ("mean", float(sj.mean()))):
+        theirs = float(sjs.get(key, 0.0))
+        fails.check(abs(theirs - mine) <= ABS_QUALITY, where,
+                    f"stats scaled_jacobian.{key} {theirs!r} != recomputed {mine!r}")
+    hist = [int(x) for x in sjs.get("histogram", [])]
+    if len(hist) != 20:
+        fails.add(where, f"stats scaled_jacobian.histogram has {len(hist)} bins, not 20")
+    else:
+        certain, maybe = histogram_bounds(sj)
+        h = np.array(hist)
+        ok = np.all(h >= certain) and np.all(h <= certain + maybe) and h.sum() == len(sj)
+        fails.check(ok, where, f"stats scaled_jacobian.histogram {hist} != recomputed {certain.tolist()}")
+    for key, t in (("below_0", 0.0), ("below_0_2", 0.2), ("below_0_5", 0.5)):
+        theirs = int(sjs.get(key, sjs.get(re.sub(r"_(\w)", lambda m: m.group(1).upper(), key), 0)))
+        a, b = count_below(sj, t)
+        fails.check(a <= theirs <= b, where, f"stats scaled_jacobian.{key} {theirs} != recomputed {a}")
+    smats = st("materials", default=[]) or []
+    seen = set()
+    for sm in smats:
+        m = int(sm.get("material", 0))
+        seen.add(m)
+        name = sm.get("name", "")
+        hexes = int(sm.get("hexes", 0))
+        volume = float(sm.get("volume", 0.0))
+        mine_m = m
+        if d.face_based:  # .inp: materials are known by ELSET name
+            mine_m = next((k for k, v in d.material_names.items()
+                           if k == m or v.lower() == abaqus_name(name).lower()), m)
+        fails.check(out.counts.get(mine_m, 0) == hexes, where,
+                    f"material {m} {name!r}: stats {hexes} hexes, file {out.counts.get(mine_m, 0)}")
+        fails.check(close(out.volume.get(mine_m, 0.0), volume, REL_COUNT_VOLUME), where,
+                    f"material {m} {name!r}: stats volume {volume!r}, file {out.volume.get(mine_m, 0.0)!r}")
+        fname = d.material_names.get(mine_m)
+        if fname is not None:
+            expected = abaqus_name(name) if d.face_based else name
+            fails.check(fname.lower().startswith(expected.lower()), where,
+                        f"material {m}: file names it {fname!r}, stats {name!r}")
+    for m in out.counts:
+        if not d.face_based:
+            fails.check(m in seen, where, f"material {m} has hexes but is not in the stats")
+
+
+def check_exact_volumes(d, where, model, out, fails):
+    planes = model.planes()
+    exact = block_volumes(planes, model.block_materials(planes))
+    compare_volumes(d, where, exact, out, fails, "model")
+
+
+def compare_volumes(d, where, exact, out, fails, source):
+    names = d.material_names
+    mesh_vol = dict(out.volume)
+    if d.face_based:
+        # Map ELSET-named materials: already mapped to ids when names matched.
+        pass
+    total = sum(exact.values())
+    for m, v in exact.items():
+        if v <= 0:
+            continue
+        mine = mesh_vol.get(m, 0.0)
+        fails.check(abs(mine - v) <= REL_COUNT_VOLUME * max(v, 1e-6 * total), where,
+                    f"material {m} {names.get(m, '')!r}: volume {mine!r} != exact {v!r} ({source}), "
+                    f"relative error {abs(mine - v) / v:.3g}")
+    for m, v in mesh_vol.items():
+        fails.check(exact.get(m, 0.0) > 0, where,
+                    f"material {m} {names.get(m, '')!r} has hexes (volume {v!r}) but no volume in the {source}")
+
+
+def check_drm(d, where, drm, geo, centroid, out, fails):
+    planes = drm.planes
+    idx = []
+    for a in range(3):
+        p = planes[a]
+        i = np.searchsorted(p, centroid[:, a]) - 1
+        bad = (i < 0) | (i >= len(p) - 1)
+        if bad.any():
+            fails.add(where, f"{int(bad.sum())} hex centroids lie outside the DRM planes on axis {'xyz'[a]}")
+        i = np.clip(i, 0, len(p) - 2)
+        lo, hi = p[i], p[i + 1]
+        span = p[-1] - p[0]
+        tol = 1e-9 * span
+        C = (geo.X, geo.Y, geo.Z)[a]
+        inside = np.all((C >= lo[None, :] - tol) & (C <= hi[None, :] + tol), axis=0)
+        fails.check(inside.all(), where,
+                    f"{int((~inside).sum())} hexes cross a DRM plane on axis {'xyz'[a]}")
+        idx.append(i)
+    block_mat = drm.mat[idx[0], idx[1], idx[2]]
+    wrong = block_mat != d.material
+    if d.face_based:
+        wrong = np.zeros(len(wrong), dtype=bool)  # ELSET materials are names: compare volumes only
+    fails.check(not wrong.any(), where, f"{int(wrong.sum())} hexes do not have their DRM block's material")
+    compare_volumes(d, where, block_volumes(planes, drm.mat), out, fails, "DRM")
+
+
+def check_bubbles(where, model, centroid, max_edge, fails):
+    for center, radius, size in model.bubbles:
+        d2 = np.sum((centroid - center) ** 2, axis=1)
+        sel = d2 < (radius * (1 - 1e-12)) ** 2
+        big = sel & (max_edge > size * (1 + 1e-9))
+        fails.check(not big.any(), where,
+                    f"bubble at {center.tolist()} r={radius} size={size}: {int(big.sum())} of "
+                    f"{int(sel.sum())} hexes inside have an edge longer than the size "
+                    f"(up to {max_edge[big].max() if big.any() else 0:.6g})")
+    if model.vertex_radius > 0:
+        r2 = (model.vertex_radius * (1 - 1e-12)) ** 2
+        limit = model.vertex_size * (1 + 1e-9)
+        bad_vertices = []
+        verts = model.body_vertices()
+        candidates = max_edge > limit
+        C = centroid[candidates]
+        for v in verts:
+            if len(C) == 0:
+                break
+            if np.any(np.sum((C - v) ** 2, axis=1) < r2):
+                bad_vertices.append(v.tolist())
+        fails.check(not bad_vertices, where,
+                    f"vertex bubbles (r={model.vertex_radius}, size={model.vertex_size}) not honoured at "
+                    f"{len(bad_vertices)} body vertices, e.g. {bad_vertices[:3]}")
+
+
+def check_far(where, model, drm, D, centroid, max_edge, fails):
+    far = np.ones(len(centroid), dtype=bool)
+    for center, radius, _ in model.bubbles:
+        far &= np.linalg.norm(centroid - center, axis=1) - radius > D
+    for v in model.body_vertices():
+        r = model.vertex_radius if model.vertex_radius > 0 else 0.0
+        far &= np.linalg.norm(centroid - v, axis=1) - r > D
+    if drm is not None:
+        planes, divisions = drm.planes, drm.divisions
+    else:
+        planes = model.planes()
+        divisions = [np.maximum(1, np.ceil(np.diff(p) / model.base_size - 1e-12)).astype(np.int64)
+                     for p in planes]
+    base = np.zeros(len(centroid))
+    for a in range(3):
+        p = planes[a]
+        i = np.clip(np.searchsorted(p, centroid[:, a]) - 1, 0, len(p) - 2)
+        base = np.maximum(base, np.diff(p)[i] / divisions[a][i])
+    small = far & (max_edge < base / 3.0001)
+    fails.check(not small.any(), where,
+                f"{int(small.sum())} of {int(far.sum())} hexes farther than {D} from every bubble and "
+                f"body vertex are refined more than one level (max edge < base edge / 3)")
+
+
+# ----------------------------------------------------------------------------- gmsh
+
+def check_with_gmsh(path, d, out, fails, log):
+    """Read the .msh with Gmsh's own reader and compare with meshio's reading."""
+    import gmsh
+    where = os.path.basename(path) + " (gmsh)"
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        try:
+            gmsh.open(path)
+        except Exception as e:  # noqa: BLE001 -- gmsh raises a bare Exception
+            fails.add(where, f"Gmsh cannot read it: {e}")
+            return
+        node_tags, coords, _ = gmsh.model.mesh.getNodes()
+        fails.check(len(node_tags) == out.nodes, where, f"{len(node_tags)} nodes, meshio read {out.nodes}")
+        xyz = np.zeros((int(node_tags.max()) + 1 if len(node_tags) else 1, 3))
+        xyz[node_tags.astype(np.int64)] = coords.reshape(-1, 3)
+        types = gmsh.model.mesh.getElementTypes()
+        for t in types:
+            name = gmsh.model.mesh.getElementProperties(t)[0]
+            fails.check(t in (5, 3), where, f"element type {t} ({name}) is not a hex or quad")
+        for dim, tag in gmsh.model.getPhysicalGroups():
+            name = gmsh.model.getPhysicalName(dim, tag)
+            etype = 5 if dim == 3 else 3
+            count, vol = 0, 0.0
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+                _, nodes = gmsh.model.mesh.getElementsByType(etype, int(ent))
+                if len(nodes) == 0:
+                    continue
+                conn = nodes.astype(np.int64).reshape(-1, 8 if dim == 3 else 4)
+                count += len(conn)
+                if dim == 3:
+                    vol += float(HexGeometry(xyz, conn).volumes().sum())
+            if dim == 3:
+                fails.check(count == out.counts.get(tag, 0), where,
+                            f"physical volume {tag} {name!r}: {count} hexes, meshio read {out.counts.get(tag, 0)}")
+                fails.check(close(vol, out.volume.get(tag, 0.0), 1e-12), where,
+                            f"physical volume {tag} {name!r}: volume {vol!r}, meshio read {out.volume.get(tag)!r}")
+                fails.check(d.material_names.get(tag) == name, where,
+                            f"physical volume {tag} is named {name!r}, meshio read {d.material_names.get(tag)!r}")
+            elif dim == 2:
+                mine = int(np.count_nonzero(d.quad_tag == tag)) if d.quad_tag is not None else 0
+                fails.check(count == mine, where, f"physical surface {tag} {name!r}: {count} quads, meshio read {mine}")
+                fails.check(d.tag_names.get(tag) == name, where,
+                            f"physical surface {tag} is named {name!r}, meshio read {d.tag_names.get(tag)!r}")
+        hex_total = len(gmsh.model.mesh.getElementsByType(5)[0])
+        fails.check(hex_total == out.hexes, where, f"{hex_total} hexes, meshio read {out.hexes}")
+        log(f"{where}: read by Gmsh {gmsh.__version__}: {len(node_tags)} nodes, {hex_total} hexes, "
+            f"{len(gmsh.model.getPhysicalGroups())} physical groups")
+    finally:
+        gmsh.finalize()
+
+
+# ----------------------------------------------------------------------------- main
+
+def load_json(path, what):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        print(f"verify_mesh: cannot read {what} {path}: {e}", file=sys.stderr)
+        sys.exit(2)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("meshes", nargs="+", help=".msh, .vtu or .inp files")
+    ap.add_argument("--model", help="the model JSON the meshes were made from")
+    ap.add_argument("--stats-json", "--stats", dest="stats", help="hexmesh mesh --stats-json output")
+    ap.add_argument("--drm", help="the DRM JSON the meshes were made with (hexmesh mesh --drm)")
+    ap.add_argument("--min-sj", type=float, default=0.3, help="lowest allowed scaled Jacobian (0.3)")
+    ap.add_argument("--no-refine-far", type=float, default=None, metavar="D",
+                    help="hexes farther than D from every bubble and body vertex are refined <= 1 level")
+    ap.add_argument("--no-gmsh", action="store_true", help="do not read .msh files with Gmsh too")
+    ap.add_argument("--quiet", action="store_true", help="print failures only")
+    args = ap.parse_args(argv)
+
+    log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    model = Model(load_json(args.model, "model")) if args.model else None
+    stats = load_json(args.stats, "stats") if args.stats else None
+    drm = Drm(load_json(args.drm, "DRM")) if args.drm else None
+
+    material_of_name = {}
+    if stats is not None:
+        for sm in stats.get("materials", []) or []:
+            material_of_name.setdefault(sm.get("name", ""), int(sm.get("material", 0)))
+    if model is not None:
+        for m, n in model.names().items():
+            material_of_name.setdefault(n, m)
+
+    fails = Failures()
+    results = []
+    for path in args.meshes:
+        if not os.path.exists(path):
+            fails.add(path, "file does not exist")
+            continue
+        ext = os.path.splitext(path)[1].lower()
+        if ext not in (".msh", ".vtu", ".inp"):
+            fails.add(path, f"unknown mesh extension {ext!r}")
+            continue
+        t0 = time.time()
+        try:
+            d = read_mesh(path, fails, material_of_name)
+        except Exception as e:  # noqa: BLE001 -- any reader error is a failure of the file
+            fails.add(path, f"meshio cannot read it: {type(e).__name__}: {e}")
+            continue
+        log(f"{os.path.basename(path)}: read by meshio in {time.time() - t0:.1f} s")
+        v = verify(d, args, model, stats, drm, fails, log)
+        results.append((path, v))
+        if ext == ".msh" and not args.no_gmsh:
+            check_with_gmsh(path, d, v, fails, log)
+
+    # The files of one run agree with each other.
+    for (p1, a), (p2, b) in zip(results, results[1:]):
+        w = f"{os.path.basename(p1)} vs {os.path.basename(p2)}"
+        fails.check(a.nodes == b.nodes and a.hexes == b.hexes, w,
+                    f"{a.nodes}/{a.hexes} vs {b.nodes}/{b.hexes} nodes/hexes")
+        va, vb = sorted(a.volume.values()), sorted(b.volume.values())
+        fails.check(len(va) == len(vb) and all(close(x, y, 1e-12) for x, y in zip(va, vb)), w,
+                    "material volumes differ")
+
+    if fails.items:
+        print(f"verify_mesh: {len(fails.items)} failure(s):", file=sys.stderr)
+        for f in fails.items:
+            print(f"  FAIL {f}", file=sys.stderr)
+        return 1
+    log(f"verify_mesh: OK ({len(results)} file(s))")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
