@@ -68,7 +68,10 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std:
   if (r.warnings_size() > 0 || r.lost_volume_size() > 0) {
     out << "warnings\n";
     for (const auto& w : r.warnings()) out << "  " << w << "\n";
-    for (const auto& l : r.lost_volume()) PrintLost(out, l.body(), l.exact_volume(), l.drm_volume());
+    // The core words lost volume as warnings; list the figures only when it did not.
+    if (r.warnings_size() == 0) {
+      for (const auto& l : r.lost_volume()) PrintLost(out, l.body(), l.exact_volume(), l.drm_volume());
+    }
   }
   if (!written.empty()) {
     out << "written\n";

@@ -1,8 +1,10 @@
 #include "convert/json.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cstddef>
 #include <optional>
+#include <utility>
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/util/json_util.h>
@@ -253,6 +255,145 @@ std::string Rewrite(std::string_view raw) {
   return (path.empty() ? std::string() : path + ": ") + DescribeInvalidValue(FirstLine(rest));
 }
 
+// Re-indents protobuf's compact JSON with 2 spaces per level, like a pretty printer,
+// but arrays of scalars stay on one line (wrapped at ~100 columns), so DRM
+// files ("planes": [0, 2, 6, 10]) are easy to read and edit.
+class PrettyPrinter {
+ public:
+  explicit PrettyPrinter(std::string_view compact) : s_(compact) {}
+
+  std::string Run() {
+    Value(0);
+    out_.push_back('\n');
+    return std::move(out_);
+  }
+
+ private:
+  static constexpr std::size_t kWidth = 100;
+
+  char Peek() const { return pos_ < s_.size() ? s_[pos_] : '\0'; }
+
+  // Length of the scalar token at pos_ (a string with escapes, a number or a literal).
+  std::size_t ScalarLength() const {
+    std::size_t i = pos_;
+    if (i < s_.size() && s_[i] == '"') {
+      ++i;
+      while (i < s_.size() && s_[i] != '"') i += s_[i] == '\\' ? 2 : 1;
+      return std::min(i + 1, s_.size()) - pos_;
+    }
+    while (i < s_.size() && std::string_view(",:]}").find(s_[i]) == std::string_view::npos) ++i;
+    return i - pos_;
+  }
+
+  // True when the array starting at pos_ ('[') holds only scalars.
+  bool FlatArray() const {
+    for (std::size_t i = pos_ + 1; i < s_.size(); ++i) {
+      const char c = s_[i];
+      if (c == '"') {
+        ++i;
+        while (i < s_.size() && s_[i] != '"') i += s_[i] == '\\' ? 2 : 1;
+        continue;
+      }
+      if (c == '{' || c == '[') return false;
+      if (c == ']') return true;
+    }
+    return true;
+  }
+
+  void Emit(std::string_view text) {
+    out_.append(text);
+    const std::size_t nl = text.rfind('\n');
+    column_ = nl == std::string_view::npos ? column_ + text.size() : text.size() - nl - 1;
+  }
+  void Newline(int indent) { Emit("\n" + std::string(static_cast<std::size_t>(indent), ' ')); }
+
+  void Scalar() {
+    const std::size_t n = ScalarLength();
+    Emit(s_.substr(pos_, n));
+    pos_ += n;
+  }
+
+  void Value(int indent) {
+    const char c = Peek();
+    if (c == '{') {
+      Object(indent);
+    } else if (c == '[') {
+      Array(indent);
+    } else {
+      Scalar();
+    }
+  }
+
+  void Object(int indent) {
+    ++pos_;  // '{'
+    if (Peek() == '}') {
+      ++pos_;
+      Emit("{}");
+      return;
+    }
+    Emit("{");
+    for (;;) {
+      Newline(indent + 2);
+      Scalar();  // the key
+      ++pos_;    // ':'
+      Emit(": ");
+      Value(indent + 2);
+      if (Peek() == ',') {
+        ++pos_;
+        Emit(",");
+        continue;
+      }
+      ++pos_;  // '}'
+      Newline(indent);
+      Emit("}");
+      return;
+    }
+  }
+
+  void Array(int indent) {
+    const bool flat = FlatArray();
+    ++pos_;  // '['
+    if (Peek() == ']') {
+      ++pos_;
+      Emit("[]");
+      return;
+    }
+    Emit("[");
+    const std::size_t wrap_column = column_;
+    bool first = true;
+    for (;;) {
+      if (flat) {
+        if (!first) {
+          if (column_ + ScalarLength() + 2 > kWidth) {
+            Newline(static_cast<int>(wrap_column));
+          } else {
+            Emit(" ");
+          }
+        }
+        Scalar();
+      } else {
+        Newline(indent + 2);
+        Value(indent + 2);
+      }
+      first = false;
+      if (Peek() == ',') {
+        ++pos_;
+        Emit(",");
+        continue;
+      }
+      ++pos_;  // ']'
+      if (!flat) Newline(indent);
+      Emit("]");
+      return;
+    }
+  }
+
+  std::string_view s_;
+  std::size_t pos_ = 0;
+  std::string out_;
+  std::size_t column_ = 0;
+};
+
 }  // namespace
 
 Status ParseJson(std::string_view json, google::protobuf::Message* message) {
@@ -282,14 +423,13 @@ Result<v1::DividedModel> ParseDividedModelJson(std::string_view json) {
 
 std::string ToJson(const google::protobuf::Message& message, JsonNames names) {
   google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
+  options.add_whitespace = false;
   options.always_print_primitive_fields = true;
   options.preserve_proto_field_names = names == JsonNames::kProtoNames;
-  std::string out;
+  std::string compact;
   // Printing a well-formed message cannot fail (no Any fields in this schema).
-  (void)google::protobuf::util::MessageToJsonString(message, &out, options);
-  if (out.empty() || out.back() != '\n') out.push_back('\n');
-  return out;
+  (void)google::protobuf::util::MessageToJsonString(message, &compact, options);
+  return PrettyPrinter(compact).Run();
 }
 
 }  // namespace hexmesh::convert

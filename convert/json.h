@@ -24,7 +24,8 @@ enum class JsonNames {
   kProtoNames,  // the .proto field names ("boundary_quads"): stats files
 };
 
-// Pretty-printed JSON (2-space indent, trailing newline), default-valued fields included.
+// Pretty-printed JSON (2-space indent, arrays of scalars on one line wrapped at ~100
+// columns, trailing newline), default-valued fields included.
 std::string ToJson(const google::protobuf::Message& message, JsonNames names = JsonNames::kCamelCase);
 
 }  // namespace hexmesh::convert
