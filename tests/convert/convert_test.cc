@@ -209,6 +209,37 @@ TEST(DrmJson, RoundTripThroughCoreTypes) {
   EXPECT_EQ(back->block_material, drm.block_material);
 }
 
+TEST(ToJson, ScalarArraysStayOnOneLineAndEverythingRoundTrips) {
+  DividedModel drm;
+  drm.axes[0] = {{-120, -40, 40, 120}, {7, 7, 7}};
+  drm.axes[1] = {{0, 1}, {1}};
+  drm.axes[2] = {{0, 1}, {1}};
+  drm.block_material.assign(300, 12345);  // long: wrapped over several lines
+  const std::string json = ToJson(DrmToProto(drm));
+  EXPECT_NE(json.find("\"planes\": [-120, -40, 40, 120]"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"divisions\": [7, 7, 7]"), std::string::npos) << json;
+  std::size_t line_start = 0;
+  while (line_start < json.size()) {
+    const std::size_t nl = json.find('\n', line_start);
+    EXPECT_LE(nl - line_start, 100u) << json.substr(line_start, nl - line_start);
+    line_start = nl + 1;
+  }
+  auto parsed = ParseDividedModelJson(json);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message << "\n" << json;
+  EXPECT_EQ(parsed->block_material_size(), 300);
+
+  // Strings with JSON punctuation and escapes survive the re-indenting.
+  auto request = ParseMeshRequestJson(kEcore);
+  ASSERT_TRUE(request.ok());
+  request->set_name("a [b] {c}, \"d\": \\e \u00e9");
+  request->mutable_bodies(0)->set_name("]\n[");
+  const std::string again = ToJson(*request);
+  auto reparsed = ParseMeshRequestJson(again);
+  ASSERT_TRUE(reparsed.ok()) << reparsed.error().message << "\n" << again;
+  EXPECT_EQ(reparsed->SerializeAsString(), request->SerializeAsString()) << again;
+  EXPECT_EQ(ToJson(v1::DividedModel()), "{\n  \"axes\": [],\n  \"blockMaterial\": []\n}\n");
+}
+
 TEST(DrmJson, ReadsSnakeCaseToo) {
   auto parsed = ParseDividedModelJson(
       R"({"axes": [{"planes": [0, 1], "divisions": [2]}, {"planes": [0, 1], "divisions": [1]},
