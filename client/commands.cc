@@ -195,6 +195,7 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
 
   // 4. Outputs: each file is written to a temporary and renamed, so none is half-written.
   std::vector<std::string> written;
+  const auto write_start = std::chrono::steady_clock::now();
   if (!command.outputs.empty()) {
     const std::vector<double> scaled_jacobian = ScaledJacobians(mesh_result.mesh);
     io::WriteOptions write_options;
@@ -215,7 +216,12 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
     }
   }
 
-  const v1::QualityReport report = convert::QualityToProto(mesh_result, loaded->model.name);
+  v1::QualityReport report = convert::QualityToProto(mesh_result, loaded->model.name);
+  if (!command.outputs.empty()) {
+    v1::StageSeconds* write = report.add_stage_seconds();
+    write->set_stage("write");
+    write->set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
+  }
   if (!command.stats_json.empty()) {
     Status s = WriteFileAtomic(command.stats_json, convert::ToJson(report, convert::JsonNames::kProtoNames));
     if (!s) return Fail(kExitIoErr, s.error().message);
