@@ -1,0 +1,18 @@
+# hexmesh_core: the meshing engine, pure C++ on Eigen (no protobuf, gRPC, files or log sinks).
+add_library(hexmesh_core
+  body_geometry.cpp
+  bubbles.cpp
+  build_mesh.cpp
+  generate_mesh.cpp
+  plan_refinement.cpp
+  quality.cpp
+  recognize_shapes.cpp
+  result.cpp
+  transition_templates.cpp
+  validate_model.cpp
+)
+add_library(hexmesh::core ALIAS hexmesh_core)
+target_include_directories(hexmesh_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hexmesh_core PUBLIC Eigen3::Eigen)
+target_compile_features(hexmesh_core PUBLIC cxx_std_17)
+hexmesh_warnings(hexmesh_core)

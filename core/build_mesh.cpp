@@ -1,0 +1,189 @@
+// Steps 5-6: every leaf's template becomes hexes; nodes are merged exactly through their
+// lattice keys; the faces on the domain box and between materials become tagged quads.
+#include <algorithm>
+#include <map>
+#include <unordered_map>
+
+#include "core/hex_numbering.h"
+#include "core/refinement_plan.h"
+#include "core/transition_templates.h"
+
+namespace hexmesh {
+namespace {
+
+using detail::Pow3;
+
+struct FaceKeyHash {
+  std::size_t operator()(const std::array<std::uint32_t, 4>& k) const {
+    std::uint64_t h = 0;
+    for (std::uint32_t v : k) h = detail::MixKey(h ^ v);
+    return static_cast<std::size_t>(h);
+  }
+};
+
+struct FaceSide {
+  std::uint32_t hex;
+  int face;
+  int material;
+};
+
+const char* kSideName[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+
+std::vector<Region> RegionsOf(const Model& model) {
+  std::map<int, std::string> names;
+  names[model.domain.material] = model.domain.name;
+  for (const Body& b : model.bodies) names.emplace(b.material, b.name);  // first body names it
+  std::vector<Region> out;
+  for (auto& [id, name] : names) out.push_back({id, name.empty() ? "material " + std::to_string(id) : name});
+  return out;
+}
+
+}  // namespace
+
+Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, const RunContext& ctx) {
+  const RefinementPlan& plan = *planned.plan;
+  const BaseGrid& grid = plan.grid;
+  HexMesh mesh;
+  const std::uint64_t total = plan.hexes;
+  mesh.hexes.reserve(total * 8);
+  mesh.hex_material.reserve(total);
+  detail::FlatKeyMap node_of_key(static_cast<std::size_t>(total + total / 4 + 16));
+  std::vector<std::uint64_t> node_keys;
+  node_keys.reserve(static_cast<std::size_t>(total + total / 4 + 16));
+
+  // Corner sets as the closure left them: the marks that choose each leaf's template.
+  std::vector<detail::FlatKeySet> corners;
+  for (int level = 0; level < plan.levels; ++level) {
+    corners.emplace_back(plan.split_keys[level].size() * 4);
+    for (std::uint64_t key : plan.split_keys[level]) {
+      const auto c = plan.cell_packing.Unpack(key);
+      for (const auto& r : hex::kCornerRef) corners.back().Insert(plan.CellKey(c[0] + r[0], c[1] + r[1], c[2] + r[2]));
+    }
+  }
+
+  const std::uint64_t R = Pow3(plan.fine_exp);
+  bool cancelled = false;
+  std::uint64_t leaves_done = 0;
+  ForEachLeaf(plan, [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+    if (cancelled) return;
+    if ((++leaves_done & 0xffff) == 0) {
+      if (ctx.cancelled()) {
+        cancelled = true;
+        return;
+      }
+      ctx.report("build", static_cast<double>(mesh.hex_material.size()) / static_cast<double>(std::max<std::uint64_t>(total, 1)),
+                 "making hexes");
+    }
+    const std::uint8_t mask = LeafCornerMask(plan, corners, level, i, j, k);
+    const std::uint64_t cell = Pow3(plan.fine_exp - level);      // cell size in node-lattice units
+    const std::uint64_t unit = cell / kTemplateGrid;               // template unit in lattice units
+    const std::uint64_t ox = i * cell, oy = j * cell, oz = k * cell;
+    const int material = grid.MaterialOfBaseCell(static_cast<int>(ox / R), static_cast<int>(oy / R), static_cast<int>(oz / R));
+    for (const LocalHex& h : TemplateHexes(mask)) {
+      for (int c = 0; c < 8; ++c) {
+        const std::uint64_t key = plan.node_packing.Pack(ox + h.corner[c][0] * unit, oy + h.corner[c][1] * unit,
+                                                         oz + h.corner[c][2] * unit);
+        bool inserted = false;
+        const std::uint32_t id = node_of_key.FindOrInsert(key, static_cast<std::uint32_t>(node_keys.size()), &inserted);
+        if (inserted) node_keys.push_back(key);
+        mesh.hexes.push_back(id);
+      }
+      mesh.hex_material.push_back(material);
+    }
+  });
+  if (cancelled) return Cancelled("cancelled while making hexes");
+  if (mesh.hex_material.size() != total)
+    return Internal("the refinement plan promised " + std::to_string(total) + " hexes but " +
+                    std::to_string(mesh.hex_material.size()) + " were made");
+
+  // Positions: lattice coordinate -> base cell and offset -> the base grid's planes.
+  ctx.report("build", 0.9, "placing nodes");
+  mesh.xyz.resize(node_keys.size() * 3);
+  for (std::size_t n = 0; n < node_keys.size(); ++n) {
+    const auto c = plan.node_packing.Unpack(node_keys[n]);
+    for (int a = 0; a < 3; ++a) {
+      const std::uint64_t b = c[a] / R, f = c[a] % R;
+      const auto& planes = grid.planes[a];
+      mesh.xyz[3 * n + a] = f == 0 ? planes[b]
+                                   : planes[b] + (planes[b + 1] - planes[b]) * static_cast<double>(f) / static_cast<double>(R);
+    }
+  }
+
+  // Boundary quads. A hex face lies on an axis plane when its 4 nodes share that lattice
+  // coordinate. Domain sides are at 0 and the extent; material interfaces lie on DRM planes,
+  // whose faces are paired by their sorted node ids.
+  ctx.report("build", 0.95, "tagging boundary quads");
+  std::array<std::uint64_t, 3> extent{};
+  std::array<std::vector<char>, 3> on_drm_plane;  // per base-grid plane: is it a DRM plane?
+  for (int a = 0; a < 3; ++a) {
+    extent[a] = static_cast<std::uint64_t>(grid.n[a]) * R;
+    on_drm_plane[a].assign(grid.n[a] + 1, 0);
+    for (int b = 1; b < grid.n[a]; ++b) on_drm_plane[a][b] = grid.interval_of_cell[a][b] != grid.interval_of_cell[a][b - 1];
+  }
+  std::vector<std::uint32_t> side_quads[6];
+  std::unordered_map<std::array<std::uint32_t, 4>, FaceSide, FaceKeyHash> pending;
+  std::map<std::pair<int, int>, std::vector<std::uint32_t>> interface_quads;
+  const std::size_t hex_total = mesh.hex_material.size();
+  for (std::size_t h = 0; h < hex_total; ++h) {
+    const std::uint32_t* hv = &mesh.hexes[8 * h];
+    for (int f = 0; f < 6; ++f) {
+      const auto& fc = hex::kFaceCorners[f];
+      std::array<std::uint64_t, 3> c0 = plan.node_packing.Unpack(node_keys[hv[fc[0]]]);
+      int axis = -1;
+      for (int a = 0; a < 3 && axis < 0; ++a) {
+        bool flat = true;
+        for (int q = 1; q < 4 && flat; ++q) flat = plan.node_packing.Unpack(node_keys[hv[fc[q]]])[a] == c0[a];
+        if (flat) axis = a;
+      }
+      if (axis < 0) continue;
+      const std::uint64_t coord = c0[axis];
+      if (coord == 0 || coord == extent[axis]) {
+        auto& out = side_quads[2 * axis + (coord == 0 ? 0 : 1)];
+        for (int q = 0; q < 4; ++q) out.push_back(hv[fc[q]]);
+        continue;
+      }
+      if (coord % R != 0 || !on_drm_plane[axis][coord / R]) continue;
+      std::array<std::uint32_t, 4> key = {hv[fc[0]], hv[fc[1]], hv[fc[2]], hv[fc[3]]};
+      std::sort(key.begin(), key.end());
+      const FaceSide here{static_cast<std::uint32_t>(h), f, mesh.hex_material[h]};
+      auto [it, fresh] = pending.emplace(key, here);
+      if (fresh) continue;
+      const FaceSide other = it->second;
+      pending.erase(it);
+      if (other.material == here.material) continue;
+      const FaceSide& low = other.material < here.material ? other : here;
+      const int hi_mat = std::max(other.material, here.material);
+      auto& out = interface_quads[{low.material, hi_mat}];
+      const auto& lfc = hex::kFaceCorners[low.face];
+      for (int q = 0; q < 4; ++q) out.push_back(mesh.hexes[8 * low.hex + lfc[q]]);
+    }
+  }
+  if (!pending.empty())
+    return Internal(std::to_string(pending.size()) + " hex faces inside the domain are used by only one hex (non-conforming mesh)");
+
+  mesh.regions.clear();
+  for (const Region& r : RegionsOf(model))
+    if (std::find(mesh.hex_material.begin(), mesh.hex_material.end(), r.material) != mesh.hex_material.end())
+      mesh.regions.push_back(r);
+  auto name_of = [&](int m) {
+    for (const Region& r : mesh.regions)
+      if (r.material == m) return r.name;
+    return "material " + std::to_string(m);
+  };
+  int tag = 1;
+  for (int s = 0; s < 6; ++s, ++tag) {
+    mesh.boundary_tags.push_back({tag, kSideName[s], s, 0, 0});
+    mesh.quads.insert(mesh.quads.end(), side_quads[s].begin(), side_quads[s].end());
+    mesh.quad_tag.insert(mesh.quad_tag.end(), side_quads[s].size() / 4, tag);
+  }
+  for (auto& [pair, quads] : interface_quads) {
+    mesh.boundary_tags.push_back({tag, name_of(pair.first) + "|" + name_of(pair.second), -1, pair.first, pair.second});
+    mesh.quads.insert(mesh.quads.end(), quads.begin(), quads.end());
+    mesh.quad_tag.insert(mesh.quad_tag.end(), quads.size() / 4, tag);
+    ++tag;
+  }
+  ctx.report("build", 1.0, "done");
+  return mesh;
+}
+
+}  // namespace hexmesh

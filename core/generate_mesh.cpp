@@ -1,0 +1,63 @@
+// The pipeline driver: the stages of pipeline.h in order, each timed.
+#include <chrono>
+
+#include "core/pipeline.h"
+
+namespace hexmesh {
+namespace {
+
+class StageClock {
+ public:
+  explicit StageClock(std::vector<std::pair<std::string, double>>& out) : out_(out) {}
+  void Lap(const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    out_.emplace_back(stage, std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>>& out_;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace
+
+Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options, const RunContext& ctx) {
+  std::vector<std::pair<std::string, double>> seconds;
+  StageClock clock(seconds);
+  auto recognized = RecognizeShapes(model, options.recognize, ctx);
+  if (!recognized) return recognized.error();
+  Recognition recognition = std::move(recognized.value());
+  if (options.drm_edits) {
+    auto edited = ApplyDrmEdits(model, recognition, *options.drm_edits);
+    if (!edited) return edited.error();
+    recognition = std::move(edited.value());
+  }
+  clock.Lap("recognize");
+  std::uint64_t budget = model.density.max_elements == 0 ? kDefaultMaxElements : model.density.max_elements;
+  if (options.max_elements_cap != 0) budget = std::min(budget, options.max_elements_cap);
+  auto planned = PlanRefinement(model, recognition, options.refine, budget, ctx);
+  if (!planned) return planned.error();
+  clock.Lap("refine");
+  auto mesh = BuildMesh(model, planned.value(), ctx);
+  if (!mesh) return mesh.error();
+  clock.Lap("build");
+  if (ctx.cancelled()) return Cancelled("cancelled before measuring quality");
+  ctx.report("quality", 0.0, "measuring");
+  MeshResult out;
+  out.quality = MeasureQuality(mesh.value(), model.domain.box.min, model.domain.box.max);
+  clock.Lap("quality");
+  ctx.report("quality", 1.0, "done");
+  out.recognition = std::move(recognition);
+  out.refinement = planned->figures;
+  out.mesh = std::move(mesh.value());
+  out.quality.stage_seconds = std::move(seconds);
+  for (const LostVolume& lost : out.recognition.lost)
+    out.quality.warnings.push_back("body \"" + lost.body + "\" (bodies[" + std::to_string(lost.body_index) +
+                                   "]) lost volume in shape recognition: " + std::to_string(lost.exact_volume) +
+                                   " -> " + std::to_string(lost.drm_volume) +
+                                   " (planes closer than the merge tolerance were merged; edit the DRM to restore it)");
+  return out;
+}
+
+}  // namespace hexmesh

@@ -1,0 +1,72 @@
+// The input model of a meshing request, in core types (no protobuf). Units: all lengths
+// are in the model's length unit (whatever the caller uses, mm in the examples).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace hexmesh {
+
+enum class Axis { kX = 0, kY = 1, kZ = 2 };
+
+// Axis-aligned box, min < max on every axis (checked by ValidateModel).
+struct Box {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+};
+
+// A closed outline in the plane normal to `axis`, extruded from `low` to `high` along it.
+// (u, v) is (x, y) for Z, (y, z) for X, (z, x) for Y. Outline edges must be axis-parallel
+// (rectilinear; concave allowed), the outline simple (not self-intersecting), either orientation.
+struct Prism {
+  Axis axis = Axis::kZ;
+  double low = 0.0;
+  double high = 0.0;
+  std::vector<Eigen::Vector2d> outline;
+};
+
+struct Body {
+  std::string name;
+  int material = 0;  // >= 1
+  std::variant<Box, Prism> shape;
+};
+
+struct Domain {
+  Box box;
+  int material = 1;  // >= 1, the material where no body is
+  std::string name;
+};
+
+// Every hex whose centroid lies within `radius` of `center` gets all edges <= `size`.
+struct Bubble {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double radius = 0.0;
+  double size = 0.0;
+};
+
+// The paper's input: a bubble of this radius and size at every vertex of every body.
+struct VertexBubbles {
+  double radius = 0.0;  // 0 = none
+  double size = 0.0;
+};
+
+struct Density {
+  double base_size = 0.0;  // target edge length outside bubbles, > 0
+  std::vector<Bubble> bubbles;
+  VertexBubbles vertex_bubbles;
+  std::uint64_t max_elements = 0;  // 0 = the default budget (kDefaultMaxElements)
+};
+
+inline constexpr std::uint64_t kDefaultMaxElements = 20'000'000;
+
+struct Model {
+  std::string name;
+  Domain domain;
+  std::vector<Body> bodies;  // later bodies override earlier ones where they overlap
+  Density density;
+};
+
+}  // namespace hexmesh

@@ -1,0 +1,122 @@
+// The meshing pipeline: named, public stages, each separately tested and each returning its
+// figures, and a short driver (GenerateMesh) that runs them in order.
+//
+//   ValidateModel -> RecognizeShapes -> [ApplyDrmEdits] -> PlanRefinement -> BuildMesh
+//                 -> MeasureQuality
+//
+// Paper: Nagakura, Noguchi, Yamashita, Cingoski, "Automatic Hexahedral Mesh Generation for FEM
+// Using Shape Recognition Technique and Tree Method", IEEE Trans. Magn. 38(2), 2002.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/divided_model.h"
+#include "core/hex_mesh.h"
+#include "core/model.h"
+#include "core/quality.h"
+#include "core/result.h"
+#include "core/run_context.h"
+
+namespace hexmesh {
+
+// Checks every rule of the request schema; the message names the field path and the value,
+// e.g. "bodies[1].box: min.x (5) must be < max.x (2)".
+Status ValidateModel(const Model& model);
+
+struct RecognizeOptions {
+  // Planes closer than merge_tolerance * the smallest target size near them are merged into
+  // one (the paper's thin-area case, Fig. 5a). Dimensionless, default 0.05.
+  double merge_tolerance = 0.05;
+};
+
+// A body whose volume in the DRM differs from its exact volume (merged planes shrank it).
+struct LostVolume {
+  std::string body;
+  int body_index = 0;
+  double exact_volume = 0.0;  // of the body's own shape (before later bodies override it)
+  double drm_volume = 0.0;    // of the same shape snapped to the DRM planes
+};
+
+struct Recognition {
+  DividedModel drm;
+  std::vector<LostVolume> lost;  // empty when every body keeps its volume
+  std::size_t merged_planes = 0;
+};
+
+// Step 1 of the paper: body faces give planes per axis; planes closer than the tolerance are
+// merged; each block gets the material of the last body that owns it (or the domain's).
+// divisions[i] = ceil(length / base size) per interval.
+Result<Recognition> RecognizeShapes(const Model& model, const RecognizeOptions& options,
+                                    const RunContext& ctx);
+
+// Step 2 (interactive control): check a user-edited DRM against the recognized one and return
+// the DRM to mesh. Allowed edits: division counts (>= 1), moved planes (strictly increasing,
+// the first and last stay the domain bounds), block materials (known material ids).
+// Block materials are re-derived from the bodies when the user left them as recognized, so
+// body faces on a moved plane move with it.
+Result<Recognition> ApplyDrmEdits(const Model& model, const Recognition& recognized,
+                                  const DividedModel& edited);
+
+enum class BalanceRule {
+  kVertex,  // leaves that share any point differ by at most one level (needed by templates)
+};
+
+struct RefineOptions {
+  int max_level = 6;  // deepest 27-tree level below a base cell (size / 3^level)
+  BalanceRule balance = BalanceRule::kVertex;
+};
+
+// Steps 3-4: the base grid and the balanced, template-closed 27-tree. Opaque to callers.
+struct RefinementPlan;
+struct RefinementPlanDeleter {
+  void operator()(RefinementPlan* plan) const;
+};
+using RefinementPlanPtr = std::unique_ptr<RefinementPlan, RefinementPlanDeleter>;
+
+struct RefinementFigures {
+  std::array<int, 3> base_cells{};    // base grid size per axis
+  std::uint64_t leaves = 0;           // tree leaves after balancing and closure
+  std::vector<std::uint64_t> leaves_per_level;
+  std::uint64_t estimated_hexes = 0;  // exact count BuildMesh will make
+  std::uint64_t closure_refinements = 0;  // leaves split only to make template patterns legal
+};
+
+struct PlannedRefinement {
+  RefinementPlanPtr plan;
+  RefinementFigures figures;
+};
+
+// Fails with kResourceExhausted before building when the hex count would exceed
+// `max_elements` (the request's own budget, or kDefaultMaxElements). The count is bounded
+// from below while the tree grows, so an over-budget request is refused before its memory
+// is taken.
+Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& recognition,
+                                         const RefineOptions& options, std::uint64_t max_elements,
+                                         const RunContext& ctx);
+
+// Steps 5-6: templates to hexes, nodes merged by integer lattice keys, tagged boundary quads.
+Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& plan, const RunContext& ctx);
+
+struct GenerateOptions {
+  RecognizeOptions recognize;
+  RefineOptions refine;
+  std::optional<DividedModel> drm_edits;  // the user's edited DRM, if any
+  std::uint64_t max_elements_cap = 0;      // a caller-wide cap (server); 0 = none
+};
+
+struct MeshResult {
+  Recognition recognition;
+  RefinementFigures refinement;
+  HexMesh mesh;
+  QualityReport quality;
+};
+
+// The driver: runs the stages above in order, timing each into quality.stage_seconds.
+Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options,
+                                const RunContext& ctx);
+
+}  // namespace hexmesh

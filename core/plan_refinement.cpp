@@ -1,0 +1,378 @@
+// Steps 3-4 of the pipeline: the base grid, the 27-tree refined by the bubbles' sizes,
+// vertex balancing, and the closure that leaves every leaf a legal template pattern.
+#include <algorithm>
+#include <cmath>
+
+#include "core/bubbles.h"
+#include "core/format.h"
+#include "core/hex_numbering.h"
+#include "core/refinement_plan.h"
+#include "core/transition_templates.h"
+
+namespace hexmesh {
+
+void RefinementPlanDeleter::operator()(RefinementPlan* plan) const { delete plan; }
+
+namespace {
+
+using detail::Num;
+using detail::Pow3;
+
+struct IndexedBubble {
+  Bubble b;
+  std::string field;  // for messages
+};
+
+bool BoxMeetsSphere(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Bubble& b) {
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double c = b.center[a];
+    const double d = c < lo[a] ? lo[a] - c : (c > hi[a] ? c - hi[a] : 0.0);
+    d2 += d * d;
+  }
+  return d2 <= b.radius * b.radius;
+}
+
+Error OverBudget(std::uint64_t at_least, std::uint64_t budget, const char* when) {
+  return ResourceExhausted("the mesh would have at least " + std::to_string(at_least) +
+                           " hexes (" + when + "), more than the budget of " + std::to_string(budget) +
+                           " (density.maxElements or the server's cap); coarsen the bubbles or raise the budget");
+}
+
+class Refiner {
+ public:
+  Refiner(RefinementPlan& plan, const std::vector<Bubble>& bubbles, double base_size,
+          std::uint64_t budget, const RunContext& ctx)
+      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {}
+
+  // Initial refinement by size. Returns false on budget or cancel (error_ set).
+  bool RefineBySize() {
+    const auto& n = plan_.grid.n;
+    std::vector<int> all(bubbles_.size());
+    for (std::size_t b = 0; b < all.size(); ++b) all[b] = static_cast<int>(b);
+    for (int k = 0; k < n[2]; ++k) {
+      if (ctx_.cancelled()) return Fail(Cancelled("cancelled during refinement"));
+      ctx_.report("refine", 0.5 * k / n[2], "refining by bubble sizes");
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          Eigen::Vector3d lo, hi;
+          CellBox(plan_, 0, i, j, k, &lo, &hi);
+          if (!Visit(0, i, j, k, lo, hi, all)) return false;
+        }
+    }
+    return true;
+  }
+
+  // Vertex balance: every neighbour (26) of a split level-L cell exists, i.e. its parent is
+  // split. Worklists per level hold newly split cells; levels are processed top-down since
+  // a split at level L only forces splits at level L - 1.
+  void Balance(std::vector<std::vector<std::uint64_t>>& work) {
+    const auto& n = plan_.grid.n;
+    for (int level = plan_.levels - 1; level >= 1; --level) {
+      const std::uint64_t scale = Pow3(level);
+      const std::int64_t ext[3] = {static_cast<std::int64_t>(n[0] * scale), static_cast<std::int64_t>(n[1] * scale),
+                                   static_cast<std::int64_t>(n[2] * scale)};
+      auto& list = work[level];
+      while (!list.empty()) {
+        const std::uint64_t key = list.back();
+        list.pop_back();
+        const auto c = plan_.cell_packing.Unpack(key);
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const std::int64_t x = static_cast<std::int64_t>(c[0]) + dx;
+              const std::int64_t y = static_cast<std::int64_t>(c[1]) + dy;
+              const std::int64_t z = static_cast<std::int64_t>(c[2]) + dz;
+              if (x < 0 || y < 0 || z < 0 || x >= ext[0] || y >= ext[1] || z >= ext[2]) continue;
+              const std::uint64_t parent = plan_.CellKey(x / 3, y / 3, z / 3);
+              if (plan_.Split(level - 1, parent)) work[level - 1].push_back(parent);
+            }
+      }
+    }
+    work[0].clear();
+  }
+
+  // Corner sets: corners[L] = corners of split level-L cells (level-L lattice keys).
+  std::vector<detail::FlatKeySet> CornerSets() const {
+    std::vector<detail::FlatKeySet> corners;
+    corners.reserve(plan_.levels);
+    for (int level = 0; level < plan_.levels; ++level) {
+      corners.emplace_back(plan_.split_keys[level].size() * 4);
+      for (std::uint64_t key : plan_.split_keys[level]) {
+        const auto c = plan_.cell_packing.Unpack(key);
+        for (int r = 0; r < 8; ++r) {
+          const auto& ref = hex::kCornerRef[r];
+          corners.back().Insert(plan_.CellKey(c[0] + ref[0], c[1] + ref[1], c[2] + ref[2]));
+        }
+      }
+    }
+    return corners;
+  }
+
+  // One closure pass: splits leaves whose mark pattern has no template, and templated leaves
+  // whose hexes would break a bubble's size. Returns the number of leaves split.
+  std::uint64_t ClosurePass(std::vector<std::vector<std::uint64_t>>& work, std::uint64_t* hexes) {
+    const auto corners = CornerSets();
+    std::uint64_t splits = 0;
+    std::uint64_t count = 0;
+    std::vector<std::pair<int, std::uint64_t>> to_split;
+    ForEachLeaf(plan_, [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+      const std::uint8_t mask = LeafCornerMask(plan_, corners, level, i, j, k);
+      const TemplateKind kind = ClassifyCornerMask(mask);
+      bool split = kind == TemplateKind::kIllegal;
+      if (!split && (kind == TemplateKind::kVertex || kind == TemplateKind::kEdge || kind == TemplateKind::kFace))
+        split = TemplateBreaksBubble(mask, level, i, j, k);
+      if (kind == TemplateKind::kIllegal) {
+        // Marks confined to one face F come from split cells beyond F's edges and corners:
+        // split the cell across F instead (its corners complete F's marks to a face pattern).
+        // Splitting this cell would mark corners outside the refined region and make the
+        // closure creep outward; this way every split stays inside the region's bounding box.
+        const int f = OnlyFace(mask);
+        std::uint64_t ni = i, nj = j, nk = k;
+        if (f >= 0 && NeighbourLeaf(level, f, &ni, &nj, &nk)) {
+          to_split.emplace_back(level, plan_.CellKey(ni, nj, nk));
+          return;
+        }
+      }
+      if (split) {
+        to_split.emplace_back(level, plan_.CellKey(i, j, k));
+      } else {
+        count += static_cast<std::uint64_t>(TemplateHexCount(mask));
+      }
+    });
+    for (const auto& [level, key] : to_split) {
+      if (plan_.Split(level, key)) {
+        work[level].push_back(key);
+        ++splits;
+      }
+    }
+    *hexes = count;
+    return splits;
+  }
+
+  const Error& error() const { return *error_; }
+
+ private:
+  bool Fail(Error e) {
+    error_ = std::move(e);
+    return false;
+  }
+
+  bool Visit(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k, const Eigen::Vector3d& lo,
+             const Eigen::Vector3d& hi, const std::vector<int>& candidates) {
+    std::vector<int> near;
+    double target = base_size_;
+    for (int b : candidates)
+      if (BoxMeetsSphere(lo, hi, bubbles_[b])) {
+        near.push_back(b);
+        target = std::min(target, bubbles_[b].size);
+      }
+    const double side = (hi - lo).maxCoeff();
+    if (level < plan_.levels && side > target * (1 + 1e-12)) {
+      plan_.Split(level, plan_.CellKey(i, j, k));
+      const Eigen::Vector3d step = (hi - lo) / 3.0;
+      for (int c = 0; c < 27; ++c) {
+        const int a = c % 3, b = (c / 3) % 3, d = c / 9;
+        const Eigen::Vector3d clo = lo + Eigen::Vector3d(a * step.x(), b * step.y(), d * step.z());
+        const Eigen::Vector3d chi = clo + step;
+        if (!Visit(level + 1, 3 * i + a, 3 * j + b, 3 * k + d, clo, chi, near)) return false;
+      }
+      return true;
+    }
+    if (++leaves_ > budget_) return Fail(OverBudget(leaves_, budget_, "counted while refining, before meshing"));
+    return true;
+  }
+
+  // The face (hex::kFaceCorners index) holding every marked corner, or -1.
+  static int OnlyFace(std::uint8_t mask) {
+    for (int f = 0; f < 6; ++f) {
+      std::uint8_t face = 0;
+      for (int c : hex::kFaceCorners[f]) face |= static_cast<std::uint8_t>(1u << c);
+      if ((mask & ~face) == 0) return f;
+    }
+    return -1;
+  }
+
+  // The same-level cell across face f; true when it exists and is an unsplit leaf.
+  bool NeighbourLeaf(int level, int f, std::uint64_t* i, std::uint64_t* j, std::uint64_t* k) const {
+    std::uint64_t* c[3] = {i, j, k};
+    const int axis = f / 2;
+    const std::uint64_t ext = static_cast<std::uint64_t>(plan_.grid.n[axis]) * detail::Pow3(level);
+    if (f % 2 == 0) {
+      if (*c[axis] == 0) return false;
+      --*c[axis];
+    } else {
+      if (*c[axis] + 1 >= ext) return false;
+      ++*c[axis];
+    }
+    if (level > 0 && !plan_.IsSplit(level - 1, *i / 3, *j / 3, *k / 3)) return false;
+    return !plan_.IsSplit(level, *i, *j, *k);
+  }
+
+  bool TemplateBreaksBubble(std::uint8_t mask, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
+    Eigen::Vector3d lo, hi;
+    CellBox(plan_, level, i, j, k, &lo, &hi);
+    std::vector<const Bubble*> near;
+    for (const Bubble& b : bubbles_)
+      if (BoxMeetsSphere(lo, hi, b)) near.push_back(&b);
+    if (near.empty()) return false;
+    const Eigen::Vector3d scale = (hi - lo) / kTemplateGrid;
+    for (const LocalHex& h : TemplateHexes(mask)) {
+      std::array<Eigen::Vector3d, 8> p;
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (int c = 0; c < 8; ++c) {
+        p[c] = lo + Eigen::Vector3d(h.corner[c][0], h.corner[c][1], h.corner[c][2]).cwiseProduct(scale);
+        centroid += p[c] / 8.0;
+      }
+      double longest = 0;
+      for (const auto& e : hex::kEdgeCorners) longest = std::max(longest, (p[e[0]] - p[e[1]]).norm());
+      for (const Bubble* b : near)
+        if ((centroid - b->center).norm() <= b->radius && longest > b->size * (1 + 1e-12)) return true;
+    }
+    return false;
+  }
+
+  RefinementPlan& plan_;
+  const std::vector<Bubble>& bubbles_;
+  double base_size_;
+  std::uint64_t budget_;
+  const RunContext& ctx_;
+  std::uint64_t leaves_ = 0;
+  std::optional<Error> error_;
+};
+
+}  // namespace
+
+void CellBox(const RefinementPlan& plan, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
+             Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
+  const std::uint64_t s = Pow3(level);
+  const std::uint64_t idx[3] = {i, j, k};
+  for (int a = 0; a < 3; ++a) {
+    const std::uint64_t b = idx[a] / s, f = idx[a] % s;
+    const double p0 = plan.grid.planes[a][b], len = plan.grid.planes[a][b + 1] - p0;
+    (*lo)[a] = p0 + len * static_cast<double>(f) / static_cast<double>(s);
+    (*hi)[a] = f + 1 == s ? plan.grid.planes[a][b + 1] : p0 + len * static_cast<double>(f + 1) / static_cast<double>(s);
+  }
+}
+
+std::uint8_t LeafCornerMask(const RefinementPlan& plan, const std::vector<detail::FlatKeySet>& corners,
+                            int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+  if (level >= plan.levels) return 0;
+  std::uint8_t mask = 0;
+  for (int c = 0; c < 8; ++c) {
+    const auto& r = hex::kCornerRef[c];
+    if (corners[level].Contains(plan.CellKey(i + r[0], j + r[1], k + r[2]))) mask |= static_cast<std::uint8_t>(1u << c);
+  }
+  return mask;
+}
+
+Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& recognition,
+                                         const RefineOptions& options, std::uint64_t max_elements,
+                                         const RunContext& ctx) {
+  const std::uint64_t budget = max_elements == 0 ? kDefaultMaxElements : max_elements;
+  const DividedModel& drm = recognition.drm;
+  auto plan = RefinementPlanPtr(new RefinementPlan);
+  BaseGrid& grid = plan->grid;
+  grid.block_material = drm.block_material;
+  double max_side = 0;
+  std::uint64_t base_cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    const AxisPlanes& ax = drm.axes[a];
+    if (ax.planes.size() < 2 || ax.divisions.size() + 1 != ax.planes.size())
+      return Internal("divided model axis " + std::to_string(a) + " is malformed");
+    grid.blocks[a] = ax.planes.size() - 1;
+    std::uint64_t cells = 0;
+    for (int d : ax.divisions) cells += static_cast<std::uint64_t>(d);
+    if (cells > (1u << 20))
+      return ResourceExhausted("axis " + std::to_string(a) + " would have " + std::to_string(cells) +
+                               " base cells; at most 1048576 are supported");
+    base_cells *= cells;
+    if (base_cells > budget) return OverBudget(base_cells, budget, "the base grid alone");
+    for (std::size_t iv = 0; iv < ax.divisions.size(); ++iv) {
+      const double p0 = ax.planes[iv], p1 = ax.planes[iv + 1];
+      const int d = ax.divisions[iv];
+      for (int t = 0; t < d; ++t) {
+        grid.planes[a].push_back(t == 0 ? p0 : p0 + (p1 - p0) * t / d);
+        grid.interval_of_cell[a].push_back(static_cast<int>(iv));
+      }
+      max_side = std::max(max_side, (p1 - p0) / d);
+    }
+    grid.planes[a].push_back(ax.planes.back());
+    grid.n[a] = static_cast<int>(cells);
+  }
+  if (grid.block_material.size() != grid.blocks[0] * grid.blocks[1] * grid.blocks[2])
+    return Internal("divided model block count does not match its planes");
+
+  const std::vector<Bubble> bubbles = AllBubbles(model);
+  // Depth: the level at which the coarsest base cell meets each bubble's size.
+  int levels = 0;
+  for (std::size_t b = 0; b < bubbles.size(); ++b) {
+    int level = 0;
+    double side = max_side;
+    while (side > bubbles[b].size * (1 + 1e-12)) {
+      side /= 3;
+      ++level;
+    }
+    if (level > options.max_level) {
+      const bool vertex = b >= model.density.bubbles.size();
+      const std::string field = vertex ? "density.vertexBubbles.size" : "density.bubbles[" + std::to_string(b) + "].size";
+      return InvalidArgument(field + " (" + Num(bubbles[b].size) + ") needs " + std::to_string(level) +
+                             " levels of 3 x 3 x 3 refinement below base cells of " + Num(max_side) +
+                             "; at most " + std::to_string(options.max_level) + " are allowed");
+    }
+    levels = std::max(levels, level);
+  }
+  // Lower bound before any memory is taken: the cells that meet a bubble have sides <= its
+  // size, so at least (volume of the bubble's inscribed cube inside the domain) / size^3.
+  const Box& dom = model.domain.box;
+  for (const Bubble& b : bubbles) {
+    const double h = b.radius / std::sqrt(3.0);
+    double vol = 1;
+    for (int a = 0; a < 3; ++a)
+      vol *= std::max(0.0, std::min(dom.max[a], b.center[a] + h) - std::max(dom.min[a], b.center[a] - h));
+    const double at_least = vol / (b.size * b.size * b.size);
+    if (at_least > static_cast<double>(budget))
+      return OverBudget(static_cast<std::uint64_t>(std::min(at_least, 1e19)), budget, "estimated from the bubbles");
+  }
+  plan->levels = levels;
+  plan->fine_exp = levels + 3;
+  std::array<std::uint64_t, 3> cell_ext, node_ext;
+  for (int a = 0; a < 3; ++a) {
+    cell_ext[a] = static_cast<std::uint64_t>(grid.n[a]) * Pow3(levels);
+    node_ext[a] = static_cast<std::uint64_t>(grid.n[a]) * Pow3(plan->fine_exp);
+  }
+  if (!detail::MakePacking(cell_ext, &plan->cell_packing) || !detail::MakePacking(node_ext, &plan->node_packing))
+    return ResourceExhausted("the refinement lattice (" + std::to_string(levels) +
+                             " levels over the base grid) does not fit 63-bit node keys; coarsen the bubbles");
+  plan->split.reserve(levels);
+  for (int l = 0; l < levels; ++l) plan->split.emplace_back(64);
+  plan->split_keys.resize(levels);
+
+  Refiner refiner(*plan, bubbles, model.density.base_size, budget, ctx);
+  if (!refiner.RefineBySize()) return refiner.error();
+  RefinementFigures fig;
+  std::vector<std::vector<std::uint64_t>> work(std::max(levels, 1));
+  for (int l = 0; l < levels; ++l) work[l] = plan->split_keys[l];
+  refiner.Balance(work);
+  std::uint64_t hexes = 0;
+  for (int pass = 0;; ++pass) {
+    if (ctx.cancelled()) return Cancelled("cancelled during refinement");
+    ctx.report("refine", std::min(0.95, 0.5 + 0.05 * pass), "closing template patterns");
+    const std::uint64_t splits = refiner.ClosurePass(work, &hexes);
+    if (splits == 0) break;
+    fig.closure_refinements += splits;
+    refiner.Balance(work);
+  }
+  if (hexes > budget) return OverBudget(hexes, budget, "counted exactly from the refinement plan, before meshing");
+  plan->hexes = hexes;
+  fig.base_cells = grid.n;
+  fig.leaves_per_level.assign(levels + 1, 0);
+  ForEachLeaf(*plan, [&](int level, std::uint64_t, std::uint64_t, std::uint64_t) { ++fig.leaves_per_level[level]; });
+  for (auto c : fig.leaves_per_level) fig.leaves += c;
+  fig.estimated_hexes = hexes;
+  ctx.report("refine", 1.0, "done");
+  PlannedRefinement out{std::move(plan), fig};
+  return out;
+}
+
+}  // namespace hexmesh
