@@ -13,6 +13,7 @@
 #include "convert/json.h"
 #include "convert/model_from_proto.h"
 #include "convert/quality_to_proto.h"
+#include "core/pipeline.h"
 
 namespace hexmesh::convert {
 namespace {
@@ -86,7 +87,9 @@ TEST(ParseMeshRequestJson, ExampleFilesParseAndConvert) {
     auto request = ParseMeshRequestJson(text);
     ASSERT_TRUE(request.ok()) << name << ": " << request.error().message;
     auto model = ModelFromProto(*request);
-    EXPECT_TRUE(model.ok()) << name << ": " << model.error().message;
+    ASSERT_TRUE(model.ok()) << name << ": " << model.error().message;
+    const Status valid = ValidateModel(*model);  // the core's semantic checks
+    EXPECT_TRUE(valid.ok()) << name << ": " << valid.error().message;
   }
 }
 
