@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.18)  # find_program(... REQUIRED)
 project(hexmesh VERSION 0.1.0 LANGUAGES CXX)
 
 # Every dependency is a Debian package (scripts/install-deps.sh installs them); nothing is
