@@ -1,0 +1,14 @@
+# Unit tests of hexmesh_core, one file per core source they exercise.
+add_executable(hexmesh_core_tests
+  mesh_checks.cpp
+  pipeline_test.cpp
+  plan_refinement_test.cpp
+  quality_test.cpp
+  recognize_shapes_test.cpp
+  transition_templates_test.cpp
+  validate_model_test.cpp
+)
+target_link_libraries(hexmesh_core_tests PRIVATE hexmesh::core GTest::gtest GTest::gtest_main)
+hexmesh_warnings(hexmesh_core_tests)
+include(GoogleTest)
+gtest_discover_tests(hexmesh_core_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,111 @@
+// The whole pipeline on real models, checked by geometric truths computed independently:
+// conformity, exact material volumes, bubbles honoured, positive Jacobians, tagged boundaries.
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "core/pipeline.h"
+#include "mesh_checks.h"
+
+namespace hexmesh {
+namespace {
+
+void ExpectSound(const Model& m, const MeshResult& r, double min_sj) {
+  EXPECT_EQ(testing::CheckConformity(r.mesh, m.domain.box), "");
+  const auto exact = testing::ExactMaterialVolumes(m);
+  const auto got = testing::MeshMaterialVolumes(r.mesh);
+  ASSERT_EQ(exact.size(), got.size());
+  for (const auto& [mat, v] : exact) {
+    EXPECT_NEAR(got.at(mat), v, 1e-9 * v) << "material " << mat;
+  }
+  // The stats agree with the independent volumes.
+  for (const MaterialStats& s : r.quality.materials) EXPECT_NEAR(s.volume, exact.at(s.material), 1e-9 * s.volume);
+  std::vector<Bubble> bubbles = m.density.bubbles;
+  EXPECT_EQ(testing::CheckBubbles(r.mesh, bubbles), "");
+  EXPECT_GT(r.quality.scaled_jacobian.min, min_sj);
+  EXPECT_EQ(r.quality.scaled_jacobian.below_0, 0u);
+  EXPECT_EQ(r.quality.hexes, r.mesh.hex_count());
+}
+
+double QuadArea(const HexMesh& mesh, std::size_t q) {
+  const Eigen::Vector3d a = mesh.node(mesh.quads[4 * q]), b = mesh.node(mesh.quads[4 * q + 1]),
+                        c = mesh.node(mesh.quads[4 * q + 2]), d = mesh.node(mesh.quads[4 * q + 3]);
+  return 0.5 * ((c - a).cross(d - b)).norm();
+}
+
+TEST(GenerateMesh, ECoreModelIsSound) {
+  const Model m = testing::ECoreModel(false);
+  const auto r = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ExpectSound(m, *r, 0.25);
+  // Regions named by the first body of each material.
+  ASSERT_EQ(r->mesh.regions.size(), 3u);
+  EXPECT_EQ(r->mesh.regions[0].name, "air");
+  EXPECT_EQ(r->mesh.regions[1].name, "ferrite");
+  EXPECT_EQ(r->mesh.regions[2].name, "coil");
+  // Domain sides: the quads of each side cover its area exactly.
+  std::map<int, double> area;
+  for (std::size_t q = 0; q < r->mesh.quad_count(); ++q) area[r->mesh.quad_tag[q]] += QuadArea(r->mesh, q);
+  EXPECT_NEAR(area[1], 240.0 * 200, 1e-6);  // xmin
+  EXPECT_NEAR(area[6], 240.0 * 240, 1e-6);  // zmax
+  // The air-coil interface: the coil (x +-25, y +-36, z 20..65) sits in the ferrite's x range
+  // (+-40) but sticks out of its y range (+-30); the ferrite starts at z = 20.
+  int air_coil = -1, ferrite_coil = -1;
+  for (const BoundaryTag& t : r->mesh.boundary_tags) {
+    if (t.name == "air|coil") air_coil = t.id;
+    if (t.name == "ferrite|coil") ferrite_coil = t.id;
+  }
+  ASSERT_GT(air_coil, 0);
+  ASSERT_GT(ferrite_coil, 0);
+  const double y_faces = 2 * 50 * 45.0;        // y = +-36
+  const double x_face_ends = 4 * 6 * 45.0;     // x = +-25 where |y| > 30
+  const double bottom = 50 * 72.0 - 20 * 60.0;  // z = 20, less the leg (x +-10, y +-30)
+  const double top_strips = 2 * 50 * 6.0;      // z = 65 where |y| > 30
+  const double sides = y_faces + x_face_ends + bottom;
+  const double caps = top_strips;
+  EXPECT_NEAR(area[air_coil], sides + caps, 1e-6);
+}
+
+TEST(GenerateMesh, ConcavePrismAlongXAndOverrides) {
+  Model m;
+  m.domain.box = {{0, 0, 0}, {60, 50, 40}};
+  m.domain.name = "air";
+  Prism l;  // an L in the (y, z) plane, extruded along x
+  l.axis = Axis::kX;
+  l.low = 10;
+  l.high = 50;
+  l.outline = {{5, 5}, {40, 5}, {40, 15}, {15, 15}, {15, 35}, {5, 35}};
+  m.bodies = {{"iron", 2, l}, {"copper", 3, Box{{20, 0, 0}, {30, 12, 12}}}};
+  m.density.base_size = 5;
+  m.density.bubbles = {{{30, 10, 10}, 8, 0.6}};
+  const auto r = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ExpectSound(m, *r, 0.25);
+}
+
+TEST(GenerateMesh, IsDeterministic) {
+  const Model m = testing::ECoreModel(false);
+  const auto a = GenerateMesh(m, {}, {});
+  const auto b = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->mesh.hexes, b->mesh.hexes);
+  EXPECT_EQ(a->mesh.xyz, b->mesh.xyz);
+}
+
+TEST(GenerateMesh, DrmEditChangesTheMesh) {
+  const Model m = testing::ECoreModel(false);
+  const auto rec = RecognizeShapes(m, {}, {});
+  GenerateOptions opt;
+  opt.drm_edits = rec->drm;
+  opt.drm_edits->axes[2].planes[3] = 90;  // the ferrite top moves from 80 to 90
+  const auto r = GenerateMesh(m, opt, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(testing::CheckConformity(r->mesh, m.domain.box), "");
+  double ferrite = 0;
+  for (const auto& s : r->quality.materials)
+    if (s.material == 2) ferrite = s.volume;
+  // Ferrite: 207000 before; the top slab grows by 10 over the ferrite footprint (80 x 60).
+  EXPECT_NEAR(ferrite, 207000 + 10 * 80 * 60, 1e-6);
+}
+
+}  // namespace
+}  // namespace hexmesh

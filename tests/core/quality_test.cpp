@@ -1,0 +1,98 @@
+// Quality kernels on ideal and distorted elements, table-driven with explicit tolerances.
+#include "core/quality.h"
+
+#include <gtest/gtest.h>
+
+namespace hexmesh {
+namespace {
+
+std::array<Eigen::Vector3d, 8> Box(double a, double b, double c) {
+  return {{{0, 0, 0}, {a, 0, 0}, {a, b, 0}, {0, b, 0}, {0, 0, c}, {a, 0, c}, {a, b, c}, {0, b, c}}};
+}
+
+struct Case {
+  const char* name;
+  std::array<Eigen::Vector3d, 8> hex;
+  double scaled_jacobian;
+  double volume;
+  double g;
+};
+
+std::vector<Case> Cases() {
+  auto sheared = Box(1, 1, 1);
+  for (int c = 4; c < 8; ++c) sheared[c].x() += 1;  // top shifted by 1 in x: 45 degrees
+  auto inverted = Box(1, 1, 1);
+  std::swap(inverted[0], inverted[4]);
+  std::swap(inverted[1], inverted[5]);
+  std::swap(inverted[2], inverted[6]);
+  std::swap(inverted[3], inverted[7]);
+  return {
+      {"unit cube", Box(1, 1, 1), 1.0, 1.0, 0.0},
+      {"box 2 x 1 x 1", Box(2, 1, 1), 1.0, 2.0, 1.0 - (4 * 0.5 + 1 + 1) / 6.0},
+      {"box 3 x 2 x 1", Box(3, 2, 1), 1.0, 6.0, 1.0 - (2 * (2.0 / 3) + 2 * (1.0 / 3) + 2 * 0.5) / 6.0},
+      // Shear by 45 degrees: every corner frame has det = sin 45; the four side faces have edges 1 and sqrt 2.
+      {"sheared 45 degrees", sheared, std::sqrt(0.5), 1.0, 1.0 - (2 * 1.0 + 4 * (1 / std::sqrt(2.0))) / 6.0},
+      {"inverted cube", inverted, -1.0, -1.0, 0.0},
+  };
+}
+
+TEST(Quality, KernelsOnIdealAndDistortedElements) {
+  for (const Case& c : Cases()) {
+    EXPECT_NEAR(ScaledJacobian(c.hex), c.scaled_jacobian, 1e-12) << c.name;
+    EXPECT_NEAR(HexVolume(c.hex), c.volume, 1e-12) << c.name;
+    EXPECT_NEAR(GeometricIrregularity(c.hex), c.g, 1e-12) << c.name;
+  }
+}
+
+TEST(Quality, TrilinearVolumeIsExactForANonPlanarHex) {
+  // Lift one top corner: the exact volume of the trilinear map is 1 + 1/4 (the lift integrates
+  // as u v w over the cube, times the lift).
+  auto h = Box(1, 1, 1);
+  h[6].z() += 1.0;
+  EXPECT_NEAR(HexVolume(h), 1.25, 1e-12);
+}
+
+// A 2 x 2 x 2 grid of unit cubes: one inner node, degree 6; every cube is ideal.
+HexMesh Grid2() {
+  HexMesh m;
+  auto id = [](int i, int j, int k) { return static_cast<std::uint32_t>(i + 3 * (j + 3 * k)); };
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) m.xyz.insert(m.xyz.end(), {double(i), double(j), double(k)});
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) {
+        m.hexes.insert(m.hexes.end(), {id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
+                                       id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)});
+        m.hex_material.push_back(i == 0 ? 1 : 2);
+      }
+  m.regions = {{1, "left"}, {2, "right"}};
+  return m;
+}
+
+TEST(Quality, ReportOnAGrid) {
+  const HexMesh m = Grid2();
+  const QualityReport q = MeasureQuality(m, {0, 0, 0}, {2, 2, 2});
+  EXPECT_EQ(q.nodes, 27u);
+  EXPECT_EQ(q.hexes, 8u);
+  EXPECT_EQ(q.inner_nodes, 1u);
+  EXPECT_DOUBLE_EQ(q.eps_t, 0.0);
+  EXPECT_DOUBLE_EQ(q.eps_g, 0.0);
+  EXPECT_DOUBLE_EQ(q.scaled_jacobian.min, 1.0);
+  EXPECT_EQ(q.scaled_jacobian.histogram[19], 8u);
+  ASSERT_EQ(q.materials.size(), 2u);
+  EXPECT_EQ(q.materials[0].hexes, 4u);
+  EXPECT_NEAR(q.materials[1].volume, 4.0, 1e-12);
+}
+
+TEST(Quality, EpsTCountsIrregularInnerNodes) {
+  // Move the domain bounds outward so that every node is inner: corners of the grid have
+  // degree 3, edge midpoints 4, face centres 5, the centre 6.
+  const QualityReport q = MeasureQuality(Grid2(), {-1, -1, -1}, {3, 3, 3});
+  EXPECT_EQ(q.inner_nodes, 27u);
+  const double expected = (8 * 3 + 12 * 2 + 6 * 1 + 0) / 27.0;
+  EXPECT_NEAR(q.eps_t, expected, 1e-12);
+}
+
+}  // namespace
+}  // namespace hexmesh
