@@ -29,7 +29,7 @@ and checks it with numpy code written from the definitions, not from hexmesh's C
   * with --no-refine-far D: a hex whose centroid is farther than D from every bubble and
     every body vertex is refined at most one level: max edge >= base edge / 3.0001, the base
     edge being (interval length / divisions) of the DRM interval holding the centroid,
-    largest over the three axes (divisions = ceil(length / baseSize) without --drm).
+    smallest over the three axes (divisions = ceil(length / baseSize) without --drm).
 
 Several meshes of one run are also compared with each other. Exits 0 when every check
 passes, 1 with a list of failures otherwise, 2 on bad usage or unreadable files.
@@ -928,15 +928,20 @@ def check_far(where, model, drm, D, centroid, max_edge, fails):
         planes = model.planes()
         divisions = [np.maximum(1, np.ceil(np.diff(p) / model.base_size - 1e-12)).astype(np.int64)
                      for p in planes]
-    base = np.zeros(len(centroid))
+    # A level-1 hex has edges base_a / 3 along each axis a; a transition hex between
+    # levels 1 and 2 keeps at least one such edge. So max edge >= min_a base_a / 3.
+    base = np.full(len(centroid), np.inf)
     for a in range(3):
         p = planes[a]
         i = np.clip(np.searchsorted(p, centroid[:, a]) - 1, 0, len(p) - 2)
-        base = np.maximum(base, np.diff(p)[i] / divisions[a][i])
+        base = np.minimum(base, np.diff(p)[i] / divisions[a][i])
     small = far & (max_edge < base / 3.0001)
-    fails.check(not small.any(), where,
-                f"{int(small.sum())} of {int(far.sum())} hexes farther than {D} from every bubble and "
-                f"body vertex are refined more than one level (max edge < base edge / 3)")
+    if small.any():
+        i = np.flatnonzero(small)[0]
+        fails.add(where, f"{int(small.sum())} of {int(far.sum())} hexes farther than {D} from every "
+                         f"bubble and body vertex are refined more than one level (max edge < base "
+                         f"edge / 3), e.g. centroid {centroid[i].tolist()}: max edge {max_edge[i]:.6g}, "
+                         f"base edge {base[i]:.6g}")
 
 
 # ----------------------------------------------------------------------------- gmsh

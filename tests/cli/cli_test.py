@@ -1,0 +1,428 @@
+#!/usr/bin/python3
+"""End-to-end tests of the `hexmesh` CLI, one case per ctest test:
+
+    cli_test.py --cli build/client/hexmesh --work DIR CASE
+
+Cases (see CASES below): mesh_<model> meshes a model to .msh (ASCII and --binary), .vtu,
+.inp and --stats-json and runs tests/tools/verify_mesh.py on all of them; bad_<what> feeds
+an invalid model and checks exit 65, a message naming the field/value on stderr and that no
+output (nor temporary) is left; budget_*, unwritable_* check exits 72 and 74; drm_* run
+`hexmesh recognize`, edit the DRM JSON and mesh with --drm.
+Prints "N passed, M failed" and exits non-zero when a check fails.
+"""
+import argparse
+import copy
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
+MODELS = os.path.join(HERE, "models")
+VERIFY = os.path.join(REPO, "tests", "tools", "verify_mesh.py")
+
+EX_DATAERR, EX_BUDGET, EX_IOERR = 65, 72, 74
+
+
+class Case:
+    def __init__(self, cli, work):
+        self.cli = cli
+        self.work = work
+        self.passed = 0
+        self.failed = []
+
+    # -- helpers
+    def check(self, ok, message):
+        if ok:
+            self.passed += 1
+        else:
+            self.failed.append(message)
+            print(f"FAIL: {message}", flush=True)
+        return ok
+
+    def path(self, name):
+        return os.path.join(self.work, name)
+
+    def run(self, args, timeout=600):
+        t0 = time.time()
+        r = subprocess.run([self.cli, *args], capture_output=True, text=True, timeout=timeout,
+                           stdin=subprocess.DEVNULL)
+        r.seconds = time.time() - t0
+        print(f"$ hexmesh {' '.join(args)}\n  -> exit {r.returncode} in {r.seconds:.1f} s", flush=True)
+        if r.stderr.strip():
+            print("  stderr: " + r.stderr.strip().replace("\n", "\n          "), flush=True)
+        return r
+
+    def write_json(self, name, data):
+        p = self.path(name)
+        with open(p, "w") as f:
+            if isinstance(data, str):
+                f.write(data)
+            else:
+                json.dump(data, f, indent=1)
+        return p
+
+    def listing(self):
+        return sorted(os.listdir(self.work))
+
+    def no_temporaries(self):
+        temps = [f for f in self.listing() if ".tmp." in f]
+        self.check(not temps, f"temporary files left behind: {temps}")
+
+    def verify(self, files, model, stats=None, drm=None, extra=()):
+        cmd = [sys.executable, VERIFY, *files, "--model", model]
+        if stats:
+            cmd += ["--stats-json", stats]
+        if drm:
+            cmd += ["--drm", drm]
+        cmd += list(extra)
+        print("$ " + " ".join(os.path.relpath(c, self.work) if c.startswith(self.work) else c for c in cmd[1:]),
+              flush=True)
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+        print(r.stdout.rstrip(), flush=True)
+        if r.returncode != 0:
+            print(r.stderr, flush=True)
+        self.check(r.returncode == 0, f"verify_mesh.py failed on {[os.path.basename(f) for f in files]}:\n"
+                                      f"{r.stderr.strip()}")
+        return r
+
+
+def load(name):
+    with open(os.path.join(MODELS, name + ".json") if not os.path.isabs(name) else name) as f:
+        return json.load(f)
+
+
+# ----------------------------------------------------------------------------- meshing
+
+def mesh_and_verify(c, model_path, extra_verify=(), timeout=600):
+    name = os.path.splitext(os.path.basename(model_path))[0]
+    outs = [c.path(f"{name}.msh"), c.path(f"{name}.vtu"), c.path(f"{name}.inp")]
+    stats = c.path(f"{name}.stats.json")
+    r = c.run(["mesh", model_path, "--local", "-q", *sum((["-o", o] for o in outs), []),
+               "--stats-json", stats], timeout=timeout)
+    if not c.check(r.returncode == 0, f"hexmesh mesh {name} exited {r.returncode}: {r.stderr.strip()}"):
+        return
+    for o in outs + [stats]:
+        c.check(os.path.isfile(o) and os.path.getsize(o) > 0, f"{os.path.basename(o)} not written")
+    c.check("hexes" in r.stdout and name in r.stdout.replace(c.work + "/", ""), "quality table on stdout")
+    # Binary .msh, with a second stats file: the run is deterministic.
+    bin_msh = c.path(f"{name}_binary.msh")
+    stats2 = c.path(f"{name}.stats2.json")
+    r2 = c.run(["mesh", model_path, "-q", "--binary", "-o", bin_msh, "--stats-json", stats2], timeout=timeout)
+    if c.check(r2.returncode == 0, f"hexmesh mesh --binary exited {r2.returncode}"):
+        with open(bin_msh, "rb") as f:
+            c.check(f.read(64).startswith(b"$MeshFormat\n4.1 1 8\n"), "--binary writes a binary MSH 4.1")
+        s1, s2 = json.load(open(stats)), json.load(open(stats2))
+        for s in (s1, s2):
+            s.pop("stage_seconds", None)
+        c.check(s1 == s2, "two runs of the same model give different quality reports")
+    with open(outs[0], "rb") as f:
+        c.check(f.read(64).startswith(b"$MeshFormat\n4.1 0 8\n"), "default .msh is ASCII MSH 4.1")
+    c.no_temporaries()
+    c.verify(outs + [bin_msh], model_path, stats, extra=extra_verify)
+
+
+def case_mesh_ecore(c):
+    mesh_and_verify(c, os.path.join(REPO, "examples", "ecore.json"), timeout=1200)
+
+
+def case_mesh_single_box(c):
+    mesh_and_verify(c, os.path.join(MODELS, "single_box.json"), ["--no-refine-far", "0"])
+
+
+def case_mesh_l_prism_x(c):
+    mesh_and_verify(c, os.path.join(MODELS, "l_prism_x.json"), ["--no-refine-far", "10"])
+
+
+def case_mesh_overlap(c):
+    mesh_and_verify(c, os.path.join(MODELS, "overlap.json"))
+    # The override order, by hand (see models/overlap.json): steel 21500, copper 16500.
+    stats = json.load(open(c.path("overlap.stats.json")))
+    vol = {m["material"]: m["volume"] for m in stats["materials"]}
+    c.check(abs(vol.get(2, 0) - 21500) < 1e-6 and abs(vol.get(3, 0) - 16500) < 1e-6
+            and abs(vol.get(1, 0) - (216000 - 38000)) < 1e-6, f"overlap volumes {vol}")
+
+
+def case_mesh_bubble_only(c):
+    mesh_and_verify(c, os.path.join(MODELS, "bubble_only.json"), ["--no-refine-far", "15"])
+    stats = json.load(open(c.path("bubble_only.stats.json")))
+    c.check(stats["hexes"] > 72 * 10 * 6 / 6, "the bubble refined the grid")
+
+
+# ----------------------------------------------------------------------------- bad input
+
+def box(x0, y0, z0, x1, y1, z1):
+    return {"min": {"x": x0, "y": y0, "z": z0}, "max": {"x": x1, "y": y1, "z": z1}}
+
+
+BASE = {"name": "bad input",
+        "domain": {"box": box(0, 0, 0, 40, 40, 40), "material": 1, "name": "air"},
+        "bodies": [{"name": "iron", "material": 2, "box": box(10, 10, 10, 30, 30, 30)}],
+        "density": {"baseSize": 10}}
+
+
+def edited(fn):
+    m = copy.deepcopy(BASE)
+    fn(m)
+    return m
+
+
+def prism(outline, axis="Z", low=5, high=25):
+    return {"axis": axis, "low": low, "high": high, "outline": [{"u": u, "v": v} for u, v in outline]}
+
+
+# name -> (model JSON (dict or raw text), stderr regexes that must all match)
+BAD_INPUTS = {
+    "base_size_negative": (edited(lambda m: m["density"].update(baseSize=-2.5)),
+                           [r"(?i)base_?size", r"-2\.5"]),
+    "base_size_zero": (edited(lambda m: m["density"].update(baseSize=0)), [r"(?i)base_?size"]),
+    "nan": (edited(lambda m: m["density"].update(baseSize="NaN")), [r"(?i)base_?size", r"(?i)nan"]),
+    "inverted_box": (edited(lambda m: m["domain"].update(box=box(0, 0, 40, 40, 40, 0))),
+                     [r"domain\.box", r"min\.z", r"40"]),
+    "empty_box": (edited(lambda m: m["bodies"][0].update(box=box(10, 10, 20, 30, 30, 20))),
+                  [r"bodies\[0\]", r"min\.z", r"20"]),
+    "body_outside": (edited(lambda m: m["bodies"][0].update(box=box(50, 50, 50, 60, 60, 60))),
+                     [r"bodies\[0\]", r"(?i)outside|does not (intersect|overlap)|no overlap"]),
+    "unknown_field": (edited(lambda m: m["density"].update(bassSize=3)), [r"bassSize"]),
+    "bowtie_outline": (edited(lambda m: m["bodies"].append(
+        {"name": "bowtie", "material": 3,
+         "prism": prism([(5, 20), (30, 20), (30, 30), (15, 30), (15, 5), (5, 5)])})),
+        [r"bodies\[1\]\.prism\.outline", r"(?i)intersect|cross|simple"]),
+    "slanted_outline": (edited(lambda m: m["bodies"].append(
+        {"name": "wedge", "material": 3, "prism": prism([(5, 5), (30, 5), (30, 30), (10, 30)])})),
+        [r"bodies\[1\]\.prism\.outline", r"(?i)axis.parallel|rectilinear|slanted|diagonal"]),
+    "material_zero": (edited(lambda m: m["bodies"][0].update(material=0)), [r"bodies\[0\]\.material", r"\b0\b"]),
+    "unreadable_json": ('{"name": "truncated", "domain": {"box": ', [r"bad_unreadable_json\.json"]),
+}
+
+
+def bad_input_case(key):
+    model, patterns = BAD_INPUTS[key]
+
+    def run(c):
+        path = c.write_json(f"bad_{key}.json", model)
+        before = c.listing()
+        outs = [c.path("out.msh"), c.path("out.vtu"), c.path("out.inp")]
+        r = c.run(["mesh", path, *sum((["-o", o] for o in outs), []), "--stats-json", c.path("out.stats.json")])
+        c.check(r.returncode == EX_DATAERR, f"exit {r.returncode}, expected {EX_DATAERR}")
+        for p in patterns:
+            c.check(re.search(p, r.stderr) is not None, f"stderr does not match {p!r}: {r.stderr.strip()!r}")
+        c.check(c.listing() == before, f"files left behind: {sorted(set(c.listing()) - set(before))}")
+        # `recognize` rejects it the same way.
+        r = c.run(["recognize", path, "-o", c.path("out.drm.json")])
+        c.check(r.returncode == EX_DATAERR, f"recognize: exit {r.returncode}, expected {EX_DATAERR}")
+        c.check(c.listing() == before, "recognize left files behind")
+    return run
+
+
+def case_bad_missing_file(c):
+    missing = c.path("no_such_model.json")
+    r = c.run(["mesh", missing, "-o", c.path("out.msh")])
+    c.check(r.returncode == EX_DATAERR, f"exit {r.returncode}, expected {EX_DATAERR}")
+    c.check("no_such_model.json" in r.stderr, f"stderr does not name the file: {r.stderr.strip()!r}")
+    c.check(c.listing() == [], f"files left behind: {c.listing()}")
+
+
+# ----------------------------------------------------------------------------- budget, output
+
+def case_budget_tiny(c):
+    model = copy.deepcopy(load("bubble_only"))
+    model["density"]["maxElements"] = 50
+    path = c.write_json("budget.json", model)
+    r = c.run(["mesh", path, "-o", c.path("out.msh"), "--stats-json", c.path("out.stats.json")], timeout=60)
+    c.check(r.returncode == EX_BUDGET, f"exit {r.returncode}, expected {EX_BUDGET}")
+    c.check(r.seconds < 10, f"refusal took {r.seconds:.1f} s")
+    c.check(re.search(r"(?i)budget|maxElements|max_elements", r.stderr) is not None,
+            f"stderr does not mention the budget: {r.stderr.strip()!r}")
+    c.check(c.listing() == ["budget.json"], f"files left behind: {c.listing()}")
+
+
+def case_budget_ecore_small(c):
+    # The example with a budget below its base grid: refused before meshing, quickly.
+    model = copy.deepcopy(load(os.path.join(REPO, "examples", "ecore.json")))
+    model["density"]["maxElements"] = 1000
+    path = c.write_json("ecore_budget.json", model)
+    r = c.run(["mesh", path, "-o", c.path("out.vtu")], timeout=120)
+    c.check(r.returncode == EX_BUDGET, f"exit {r.returncode}, expected {EX_BUDGET}")
+    c.check(r.seconds < 30, f"refusal took {r.seconds:.1f} s")
+    c.check(c.listing() == ["ecore_budget.json"], f"files left behind: {c.listing()}")
+
+
+def case_unwritable_dir(c):
+    model = os.path.join(MODELS, "single_box.json")
+    for out in (c.path("missing/dir/out.msh"), c.path("missing/out.vtu")):
+        r = c.run(["mesh", model, "-o", out])
+        c.check(r.returncode == EX_IOERR, f"-o {out}: exit {r.returncode}, expected {EX_IOERR}")
+        c.check(out in r.stderr, f"stderr does not name {out}: {r.stderr.strip()!r}")
+    # The good output is not written either when another is unwritable.
+    r = c.run(["mesh", model, "-o", c.path("good.msh"), "-o", c.path("missing/bad.inp")])
+    c.check(r.returncode == EX_IOERR, f"exit {r.returncode}, expected {EX_IOERR}")
+    r = c.run(["mesh", model, "-o", c.path("good.msh"), "--stats-json", c.path("missing/s.json")])
+    c.check(r.returncode == EX_IOERR, f"--stats-json in a missing dir: exit {r.returncode}, expected {EX_IOERR}")
+    # The target is a directory.
+    os.makedirs(c.path("taken.msh"))
+    r = c.run(["mesh", model, "-o", c.path("taken.msh")])
+    c.check(r.returncode == EX_IOERR, f"-o DIRECTORY: exit {r.returncode}, expected {EX_IOERR}")
+    c.check(c.listing() == ["taken.msh"], f"files left behind: {c.listing()}")
+    c.check(os.listdir(c.path("taken.msh")) == [], "files left in the directory")
+    r = c.run(["recognize", model, "-o", c.path("missing/m.drm.json")])
+    c.check(r.returncode == EX_IOERR, f"recognize -o in a missing dir: exit {r.returncode}, expected {EX_IOERR}")
+
+
+# ----------------------------------------------------------------------------- DRM round trip
+
+def recognize(c, model_path):
+    drm_path = c.path("m.drm.json")
+    r = c.run(["recognize", model_path, "--local", "-o", drm_path])
+    c.check(r.returncode == 0, f"recognize exited {r.returncode}")
+    c.check("planes" in r.stdout, "recognize prints the planes")
+    return json.load(open(drm_path))
+
+
+def msh_nodes_and_tags(path):
+    import meshio
+    m = meshio.read(path)
+    names = {(int(d), int(t)): n for n, (t, d) in m.field_data.items()}
+    quads = []
+    for block, tag in zip(m.cells, m.cell_data["gmsh:physical"]):
+        if block.type == "quad":
+            quads += [(names.get((2, int(t)), ""), q) for q, t in zip(block.data, tag)]
+    return m, quads
+
+
+def case_drm_roundtrip(c):
+    import numpy as np
+    model = os.path.join(MODELS, "single_box.json")
+    drm = recognize(c, model)
+    # single_box: planes x 0 20 60 100, y 0 20 50 80, z 0 10 40 60; the iron body is
+    # [20,60] x [20,50] x [10,40].
+    c.check([ax["planes"] for ax in drm["axes"]] ==
+            [[0, 20, 60, 100], [0, 20, 50, 80], [0, 10, 40, 60]], f"recognized planes {drm['axes']}")
+    if c.failed:
+        return
+    # Unedited: mesh with the DRM as recognized, for reference.
+    r = c.run(["mesh", model, "--drm", c.path("m.drm.json"), "-o", c.path("plain.msh"),
+               "--stats-json", c.path("plain.stats.json")])
+    c.check(r.returncode == 0, f"mesh --drm (unedited) exited {r.returncode}")
+
+    edited_drm = copy.deepcopy(drm)
+    x = edited_drm["axes"][0]
+    old_div = x["divisions"][1]
+    x["divisions"][1] = old_div * 2            # twice the cells across x in [20, 60]
+    edited_drm["axes"][1]["planes"][2] = 55    # move the iron's y = 50 face to y = 55
+    drm_path = c.write_json("edited.drm.json", edited_drm)
+    out = c.path("edited.msh")
+    r = c.run(["mesh", model, "--drm", drm_path, "-o", out, "-o", c.path("edited.vtu"),
+               "--stats-json", c.path("edited.stats.json")])
+    if not c.check(r.returncode == 0, f"mesh --drm (edited) exited {r.returncode}: {r.stderr.strip()}"):
+        return
+    c.verify([out, c.path("edited.vtu")], model, c.path("edited.stats.json"), drm_path)
+
+    plain, _ = msh_nodes_and_tags(c.path("plain.msh"))
+    mesh, quads = msh_nodes_and_tags(out)
+
+    def xs_in(m, lo, hi):
+        xs = np.unique(m.points[:, 0])
+        return int(np.count_nonzero((xs > lo) & (xs < hi)))
+    n_plain, n_edit = xs_in(plain, 20, 60), xs_in(mesh, 20, 60)
+    c.check(n_plain == old_div - 1, f"unedited: {n_plain} node planes strictly inside x (20, 60), expected {old_div - 1}")
+    c.check(n_edit == 2 * old_div - 1, f"edited: {n_edit} node planes strictly inside x (20, 60), "
+                                       f"expected {2 * old_div - 1}")
+    # The moved plane carries the material interface: iron|air quads at y = 55, none at 50.
+    iface_y = set()
+    for name, q in quads:
+        if "|" in name:
+            ys = mesh.points[q, 1]
+            if np.all(ys == ys[0]):
+                iface_y.add(float(ys[0]))
+    c.check(iface_y == {20.0, 55.0}, f"y of the y-normal interface quads: {sorted(iface_y)}, expected [20, 55]")
+    stats = json.load(open(c.path("edited.stats.json")))
+    iron = [m for m in stats["materials"] if m["material"] == 2]
+    c.check(bool(iron) and abs(iron[0]["volume"] - 40 * 35 * 30) < 1e-6,
+            f"iron volume after the move: {iron[0]['volume'] if iron else None}, expected {40 * 35 * 30}")
+    c.no_temporaries()
+
+
+def drm_bad_case(kind):
+    def edit(drm):
+        if kind == "plane_count":
+            drm["axes"][0]["planes"].pop(1)
+            drm["axes"][0]["divisions"].pop(1)
+        elif kind == "division_zero":
+            drm["axes"][2]["divisions"][1] = 0
+        elif kind == "planes_out_of_order":
+            p = drm["axes"][1]["planes"]
+            p[1], p[2] = p[2], p[1]
+        elif kind == "bounds_moved":
+            drm["axes"][0]["planes"][0] = -5
+        elif kind == "unknown_material":
+            drm["blockMaterial"][0] = 99
+    patterns = {
+        "plane_count": [r"drm", r"(?i)planes|blocks|blockMaterial|block_material"],
+        "division_zero": [r"drm\.axes\[2\]\.divisions\[1\]", r"\b0\b"],
+        "planes_out_of_order": [r"drm\.axes\[1\]\.planes", r"(?i)increas|order"],
+        "bounds_moved": [r"drm\.axes\[0\]", r"-5"],
+        "unknown_material": [r"(?i)block_?material", r"99"],
+    }[kind]
+
+    def run(c):
+        model = os.path.join(MODELS, "single_box.json")
+        drm = recognize(c, model)
+        edit(drm)
+        path = c.write_json("bad.drm.json", drm)
+        before = c.listing()
+        r = c.run(["mesh", model, "--drm", path, "-o", c.path("out.msh"), "--stats-json", c.path("s.json")])
+        c.check(r.returncode == EX_DATAERR, f"exit {r.returncode}, expected {EX_DATAERR}")
+        for p in patterns:
+            c.check(re.search(p, r.stderr) is not None, f"stderr does not match {p!r}: {r.stderr.strip()!r}")
+        c.check(c.listing() == before, f"files left behind: {sorted(set(c.listing()) - set(before))}")
+    return run
+
+
+CASES = {
+    "mesh_ecore": case_mesh_ecore,
+    "mesh_single_box": case_mesh_single_box,
+    "mesh_l_prism_x": case_mesh_l_prism_x,
+    "mesh_overlap": case_mesh_overlap,
+    "mesh_bubble_only": case_mesh_bubble_only,
+    "bad_missing_file": case_bad_missing_file,
+    "budget_tiny": case_budget_tiny,
+    "budget_ecore_small": case_budget_ecore_small,
+    "unwritable_dir": case_unwritable_dir,
+    "drm_roundtrip": case_drm_roundtrip,
+}
+for _k in BAD_INPUTS:
+    CASES["bad_" + _k] = bad_input_case(_k)
+for _k in ("plane_count", "division_zero", "planes_out_of_order", "bounds_moved", "unknown_material"):
+    CASES["drm_bad_" + _k] = drm_bad_case(_k)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cli", help="the hexmesh executable")
+    ap.add_argument("--work", help="scratch directory (emptied first)")
+    ap.add_argument("--list", action="store_true", help="print the case names")
+    ap.add_argument("case", nargs="?")
+    args = ap.parse_args()
+    if args.list:
+        print("\n".join(CASES))
+        return 0
+    if args.case not in CASES or not args.cli or not args.work:
+        ap.error(f"need --cli, --work and one of: {', '.join(CASES)}")
+    shutil.rmtree(args.work, ignore_errors=True)
+    os.makedirs(args.work)
+    c = Case(os.path.abspath(args.cli), os.path.abspath(args.work))
+    try:
+        CASES[args.case](c)
+    except subprocess.TimeoutExpired as e:
+        c.check(False, f"timed out: {e}")
+    print(f"{c.passed} passed, {len(c.failed)} failed")
+    return 1 if c.failed or c.passed == 0 else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
