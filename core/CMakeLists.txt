@@ -13,6 +13,6 @@ add_library(hexmesh_core
 )
 add_library(hexmesh::core ALIAS hexmesh_core)
 target_include_directories(hexmesh_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hexmesh_core PUBLIC Eigen3::Eigen)
+target_link_libraries(hexmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
 target_compile_features(hexmesh_core PUBLIC cxx_std_17)
 hexmesh_warnings(hexmesh_core)

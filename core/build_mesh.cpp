@@ -1,6 +1,8 @@
 // Steps 5-6: every leaf's template becomes hexes; nodes are merged exactly through their
 // lattice keys; the faces on the domain box and between materials become tagged quads.
 #include <algorithm>
+#include <chrono>
+#include <string>
 #include <map>
 #include <unordered_map>
 
@@ -41,15 +43,18 @@ std::vector<Region> RegionsOf(const Model& model) {
 }  // namespace
 
 Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, const RunContext& ctx) {
+  const auto t_start = std::chrono::steady_clock::now();
   const RefinementPlan& plan = *planned.plan;
   const BaseGrid& grid = plan.grid;
   HexMesh mesh;
   const std::uint64_t total = plan.hexes;
   mesh.hexes.reserve(total * 8);
   mesh.hex_material.reserve(total);
-  detail::FlatKeyMap node_of_key(static_cast<std::size_t>(total + total / 4 + 16));
+  // A tree mesh has about as many nodes as hexes (one per cell corner, shared 8 ways).
+  const std::size_t expected_nodes = static_cast<std::size_t>(total + total / 16 + 64);
+  detail::FlatKeyMap node_of_key(expected_nodes);
   std::vector<std::uint64_t> node_keys;
-  node_keys.reserve(static_cast<std::size_t>(total + total / 4 + 16));
+  node_keys.reserve(expected_nodes);
 
   // Corner sets as the closure left them: the marks that choose each leaf's template.
   std::vector<detail::FlatKeySet> corners;
@@ -62,6 +67,9 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
   }
 
   const std::uint64_t R = Pow3(plan.fine_exp);
+  constexpr std::size_t kCacheSize = 4096;
+  std::vector<std::uint64_t> cache_key(kCacheSize, detail::FlatKeyMap::kEmpty);
+  std::vector<std::uint32_t> cache_id(kCacheSize, 0);
   bool cancelled = false;
   std::uint64_t leaves_done = 0;
   ForEachLeaf(plan, [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
@@ -79,15 +87,26 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
     const std::uint64_t unit = cell / kTemplateGrid;               // template unit in lattice units
     const std::uint64_t ox = i * cell, oy = j * cell, oz = k * cell;
     const int material = grid.MaterialOfBaseCell(static_cast<int>(ox / R), static_cast<int>(oy / R), static_cast<int>(oz / R));
-    for (const LocalHex& h : TemplateHexes(mask)) {
-      for (int c = 0; c < 8; ++c) {
-        const std::uint64_t key = plan.node_packing.Pack(ox + h.corner[c][0] * unit, oy + h.corner[c][1] * unit,
-                                                         oz + h.corner[c][2] * unit);
-        bool inserted = false;
-        const std::uint32_t id = node_of_key.FindOrInsert(key, static_cast<std::uint32_t>(node_keys.size()), &inserted);
-        if (inserted) node_keys.push_back(key);
-        mesh.hexes.push_back(id);
+    const TemplateMesh& t = TemplateIndexedMesh(mask);
+    std::uint32_t ids[64];
+    for (std::size_t n = 0; n < t.nodes.size(); ++n) {
+      const auto& c = t.nodes[n];
+      const std::uint64_t key = plan.node_packing.Pack(ox + c[0] * unit, oy + c[1] * unit, oz + c[2] * unit);
+      // Neighbouring leaves in depth-first order share most nodes: a small direct-mapped
+      // cache in front of the big table saves most of its cache misses.
+      const std::size_t slot = detail::MixKey(key) & (kCacheSize - 1);
+      if (cache_key[slot] == key) {
+        ids[n] = cache_id[slot];
+        continue;
       }
+      bool inserted = false;
+      ids[n] = node_of_key.FindOrInsert(key, static_cast<std::uint32_t>(node_keys.size()), &inserted);
+      if (inserted) node_keys.push_back(key);
+      cache_key[slot] = key;
+      cache_id[slot] = ids[n];
+    }
+    for (const auto& h : t.hexes) {
+      for (int c = 0; c < 8; ++c) mesh.hexes.push_back(ids[h[c]]);
       mesh.hex_material.push_back(material);
     }
   });
@@ -96,6 +115,7 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
     return Internal("the refinement plan promised " + std::to_string(total) + " hexes but " +
                     std::to_string(mesh.hex_material.size()) + " were made");
 
+  const auto t_hexes = std::chrono::steady_clock::now();
   // Positions: lattice coordinate -> base cell and offset -> the base grid's planes.
   ctx.report("build", 0.9, "placing nodes");
   mesh.xyz.resize(node_keys.size() * 3);
@@ -109,6 +129,7 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
     }
   }
 
+  const auto t_nodes = std::chrono::steady_clock::now();
   // Boundary quads. A hex face lies on an axis plane when its 4 nodes share that lattice
   // coordinate. Domain sides are at 0 and the extent; material interfaces lie on DRM planes,
   // whose faces are paired by their sorted node ids.
@@ -161,6 +182,10 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
   if (!pending.empty())
     return Internal(std::to_string(pending.size()) + " hex faces inside the domain are used by only one hex (non-conforming mesh)");
 
+  const auto t_faces = std::chrono::steady_clock::now();
+  auto secs = [](auto a, auto b) { return std::to_string(std::chrono::duration<double>(b - a).count()); };
+  ctx.note(LogLevel::kDebug, "build: hexes " + secs(t_start, t_hexes) + " s, positions " + secs(t_hexes, t_nodes) +
+                                 " s, boundary quads " + secs(t_nodes, t_faces) + " s");
   mesh.regions.clear();
   for (const Region& r : RegionsOf(model))
     if (std::find(mesh.hex_material.begin(), mesh.hex_material.end(), r.material) != mesh.hex_material.end())

@@ -18,7 +18,8 @@ inline std::uint64_t MixKey(std::uint64_t k) {
   return k;
 }
 
-// Map from uint64 key to uint32 value. Key ~0 is reserved.
+// Map from uint64 key to uint32 value. Key ~0 is reserved. Key and value share a slot so a
+// probe touches one cache line.
 class FlatKeyMap {
  public:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
@@ -29,16 +30,17 @@ class FlatKeyMap {
 
   // Returns the value for key, inserting `value` first when absent. `inserted` tells which.
   std::uint32_t FindOrInsert(std::uint64_t key, std::uint32_t value, bool* inserted) {
-    if ((size_ + 1) * 4 > keys_.size() * 3) Rehash(keys_.size() * 2);
+    if ((size_ + 1) * 4 > slots_.size() * 3) Rehash(slots_.size() * 2);
     std::size_t i = MixKey(key) & mask_;
     while (true) {
-      if (keys_[i] == key) {
+      Slot& s = slots_[i];
+      if (s.key == key) {
         *inserted = false;
-        return values_[i];
+        return s.value;
       }
-      if (keys_[i] == kEmpty) {
-        keys_[i] = key;
-        values_[i] = value;
+      if (s.key == kEmpty) {
+        s.key = key;
+        s.value = value;
         ++size_;
         *inserted = true;
         return value;
@@ -51,45 +53,41 @@ class FlatKeyMap {
   bool Find(std::uint64_t key, std::uint32_t* value) const {
     std::size_t i = MixKey(key) & mask_;
     while (true) {
-      if (keys_[i] == key) {
-        *value = values_[i];
+      const Slot& s = slots_[i];
+      if (s.key == key) {
+        *value = s.value;
         return true;
       }
-      if (keys_[i] == kEmpty) return false;
+      if (s.key == kEmpty) return false;
       i = (i + 1) & mask_;
     }
   }
 
-  void Reserve(std::size_t expected) {
-    const std::size_t cap = CapacityFor(expected);
-    if (cap > keys_.size()) Rehash(cap);
-  }
-
  private:
+  struct Slot {
+    std::uint64_t key;
+    std::uint32_t value;
+  };
   static std::size_t CapacityFor(std::size_t n) {
     std::size_t cap = 16;
     while (cap * 3 < n * 4 + 4) cap *= 2;
     return cap;
   }
   void Rehash(std::size_t capacity) {
-    std::vector<std::uint64_t> old_keys = std::move(keys_);
-    std::vector<std::uint32_t> old_values = std::move(values_);
-    keys_.assign(capacity, kEmpty);
-    values_.assign(capacity, 0);
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(capacity, Slot{kEmpty, 0});
     mask_ = capacity - 1;
     size_ = 0;
-    for (std::size_t i = 0; i < old_keys.size(); ++i) {
-      if (old_keys[i] == kEmpty) continue;
-      std::size_t j = MixKey(old_keys[i]) & mask_;
-      while (keys_[j] != kEmpty) j = (j + 1) & mask_;
-      keys_[j] = old_keys[i];
-      values_[j] = old_values[i];
+    for (const Slot& s : old) {
+      if (s.key == kEmpty) continue;
+      std::size_t j = MixKey(s.key) & mask_;
+      while (slots_[j].key != kEmpty) j = (j + 1) & mask_;
+      slots_[j] = s;
       ++size_;
     }
   }
 
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::uint32_t> values_;
+  std::vector<Slot> slots_;
   std::size_t mask_ = 0;
   std::size_t size_ = 0;
 };

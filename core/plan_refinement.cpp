@@ -43,7 +43,9 @@ class Refiner {
  public:
   Refiner(RefinementPlan& plan, const std::vector<Bubble>& bubbles, double base_size,
           std::uint64_t budget, const RunContext& ctx)
-      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {}
+      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {
+    for (int l = 0; l < plan_.levels; ++l) corners_.emplace_back(64);
+  }
 
   // Initial refinement by size. Returns false on budget or cancel (error_ set).
   bool RefineBySize() {
@@ -85,74 +87,114 @@ class Refiner {
               const std::int64_t z = static_cast<std::int64_t>(c[2]) + dz;
               if (x < 0 || y < 0 || z < 0 || x >= ext[0] || y >= ext[1] || z >= ext[2]) continue;
               const std::uint64_t parent = plan_.CellKey(x / 3, y / 3, z / 3);
-              if (plan_.Split(level - 1, parent)) work[level - 1].push_back(parent);
+              if (SplitCell(level - 1, parent)) work[level - 1].push_back(parent);
             }
       }
     }
     work[0].clear();
   }
 
-  // Corner sets: corners[L] = corners of split level-L cells (level-L lattice keys).
-  std::vector<detail::FlatKeySet> CornerSets() const {
-    std::vector<detail::FlatKeySet> corners;
-    corners.reserve(plan_.levels);
-    for (int level = 0; level < plan_.levels; ++level) {
-      corners.emplace_back(plan_.split_keys[level].size() * 4);
-      for (std::uint64_t key : plan_.split_keys[level]) {
-        const auto c = plan_.cell_packing.Unpack(key);
-        for (int r = 0; r < 8; ++r) {
-          const auto& ref = hex::kCornerRef[r];
-          corners.back().Insert(plan_.CellKey(c[0] + ref[0], c[1] + ref[1], c[2] + ref[2]));
-        }
-      }
-    }
-    return corners;
+  // Marks a cell split, keeping the corner sets (corners_[L] = corners of split level-L cells,
+  // level-L lattice keys: the marks of level-L leaves) and the list of fresh splits current.
+  bool SplitCell(int level, std::uint64_t key) {
+    if (!plan_.Split(level, key)) return false;
+    const auto c = plan_.cell_packing.Unpack(key);
+    for (const auto& r : hex::kCornerRef) corners_[level].Insert(plan_.CellKey(c[0] + r[0], c[1] + r[1], c[2] + r[2]));
+    fresh_.emplace_back(level, key);
+    return true;
   }
 
   // One closure pass: splits leaves whose mark pattern has no template, and templated leaves
-  // whose hexes would break a bubble's size. Returns the number of leaves split.
-  std::uint64_t ClosurePass(std::vector<std::vector<std::uint64_t>>& work, std::uint64_t* hexes) {
-    const auto corners = CornerSets();
-    std::uint64_t splits = 0;
-    std::uint64_t count = 0;
+  // whose hexes would break a bubble's size. The first pass looks at every leaf; later ones
+  // only at leaves whose marks the previous splits can have changed (the 26 same-level
+  // neighbours of each split cell, and its children). Returns the number of cells split.
+  std::uint64_t ClosurePass(std::vector<std::vector<std::uint64_t>>& work, bool all_leaves) {
     std::vector<std::pair<int, std::uint64_t>> to_split;
-    ForEachLeaf(plan_, [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
-      const std::uint8_t mask = LeafCornerMask(plan_, corners, level, i, j, k);
-      const TemplateKind kind = ClassifyCornerMask(mask);
-      bool split = kind == TemplateKind::kIllegal;
-      if (!split && (kind == TemplateKind::kVertex || kind == TemplateKind::kEdge || kind == TemplateKind::kFace))
-        split = TemplateBreaksBubble(mask, level, i, j, k);
-      if (kind == TemplateKind::kIllegal) {
-        // Marks confined to one face F come from split cells beyond F's edges and corners:
-        // split the cell across F instead (its corners complete F's marks to a face pattern).
-        // Splitting this cell would mark corners outside the refined region and make the
-        // closure creep outward; this way every split stays inside the region's bounding box.
-        const int f = OnlyFace(mask);
-        std::uint64_t ni = i, nj = j, nk = k;
-        if (f >= 0 && NeighbourLeaf(level, f, &ni, &nj, &nk)) {
-          to_split.emplace_back(level, plan_.CellKey(ni, nj, nk));
-          return;
+    auto visit = [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+      Examine(level, i, j, k, &to_split);
+    };
+    if (all_leaves) {
+      fresh_.clear();
+      ForEachLeaf(plan_, visit);
+    } else {
+      std::vector<std::pair<int, std::uint64_t>> candidates;
+      for (const auto& [level, key] : fresh_) {
+        const auto c = plan_.cell_packing.Unpack(key);
+        for (int d = 0; d < 27; ++d) {
+          const std::int64_t x = static_cast<std::int64_t>(c[0]) + d % 3 - 1;
+          const std::int64_t y = static_cast<std::int64_t>(c[1]) + (d / 3) % 3 - 1;
+          const std::int64_t z = static_cast<std::int64_t>(c[2]) + d / 9 - 1;
+          if (IsLeaf(level, x, y, z)) candidates.emplace_back(level, plan_.CellKey(x, y, z));
         }
+        if (level + 1 <= plan_.levels)
+          for (int d = 0; d < 27; ++d) {
+            const std::int64_t x = 3 * c[0] + d % 3, y = 3 * c[1] + (d / 3) % 3, z = 3 * c[2] + d / 9;
+            if (IsLeaf(level + 1, x, y, z)) candidates.emplace_back(level + 1, plan_.CellKey(x, y, z));
+          }
       }
-      if (split) {
-        to_split.emplace_back(level, plan_.CellKey(i, j, k));
-      } else {
-        count += static_cast<std::uint64_t>(TemplateHexCount(mask));
+      fresh_.clear();
+      std::sort(candidates.begin(), candidates.end());
+      candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+      for (const auto& [level, key] : candidates) {
+        const auto c = plan_.cell_packing.Unpack(key);
+        visit(level, c[0], c[1], c[2]);
       }
-    });
+    }
+    std::uint64_t splits = 0;
     for (const auto& [level, key] : to_split) {
-      if (plan_.Split(level, key)) {
+      if (SplitCell(level, key)) {
         work[level].push_back(key);
         ++splits;
       }
     }
-    *hexes = count;
     return splits;
+  }
+
+  // Exact hex count of the closed tree: the sum of its leaves' template sizes.
+  std::uint64_t CountHexes() const {
+    std::uint64_t count = 0;
+    ForEachLeaf(plan_, [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+      count += static_cast<std::uint64_t>(TemplateHexCount(LeafCornerMask(plan_, corners_, level, i, j, k)));
+    });
+    return count;
   }
 
   const Error& error() const { return *error_; }
 
  private:
+  bool IsLeaf(int level, std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const std::uint64_t s = detail::Pow3(level);
+    if (i < 0 || j < 0 || k < 0) return false;
+    if (static_cast<std::uint64_t>(i) >= plan_.grid.n[0] * s || static_cast<std::uint64_t>(j) >= plan_.grid.n[1] * s ||
+        static_cast<std::uint64_t>(k) >= plan_.grid.n[2] * s)
+      return false;
+    if (level > 0 && !plan_.IsSplit(level - 1, i / 3, j / 3, k / 3)) return false;
+    return !plan_.IsSplit(level, i, j, k);
+  }
+
+  void Examine(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
+               std::vector<std::pair<int, std::uint64_t>>* to_split) const {
+    const std::uint8_t mask = LeafCornerMask(plan_, corners_, level, i, j, k);
+    const TemplateKind kind = ClassifyCornerMask(mask);
+    if (kind == TemplateKind::kIllegal) {
+      // Marks confined to one face F come from split cells beyond F's edges and corners:
+      // split the cell across F instead (its corners complete F's marks to a face pattern).
+      // Splitting this cell would mark corners outside the refined region and make the
+      // closure creep outward; this way every split stays inside the region's bounding box.
+      const int f = OnlyFace(mask);
+      std::uint64_t ni = i, nj = j, nk = k;
+      if (f >= 0 && NeighbourLeaf(level, f, &ni, &nj, &nk)) {
+        to_split->emplace_back(level, plan_.CellKey(ni, nj, nk));
+      } else {
+        to_split->emplace_back(level, plan_.CellKey(i, j, k));
+      }
+      return;
+    }
+    if ((kind == TemplateKind::kVertex || kind == TemplateKind::kEdge || kind == TemplateKind::kFace) &&
+        TemplateBreaksBubble(mask, level, i, j, k))
+      to_split->emplace_back(level, plan_.CellKey(i, j, k));
+  }
+
   bool Fail(Error e) {
     error_ = std::move(e);
     return false;
@@ -169,7 +211,7 @@ class Refiner {
       }
     const double side = (hi - lo).maxCoeff();
     if (level < plan_.levels && side > target * (1 + 1e-12)) {
-      plan_.Split(level, plan_.CellKey(i, j, k));
+      SplitCell(level, plan_.CellKey(i, j, k));
       const Eigen::Vector3d step = (hi - lo) / 3.0;
       for (int c = 0; c < 27; ++c) {
         const int a = c % 3, b = (c / 3) % 3, d = c / 9;
@@ -238,6 +280,8 @@ class Refiner {
   std::uint64_t budget_;
   const RunContext& ctx_;
   std::uint64_t leaves_ = 0;
+  std::vector<detail::FlatKeySet> corners_;
+  std::vector<std::pair<int, std::uint64_t>> fresh_;
   std::optional<Error> error_;
 };
 
@@ -354,15 +398,15 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
   std::vector<std::vector<std::uint64_t>> work(std::max(levels, 1));
   for (int l = 0; l < levels; ++l) work[l] = plan->split_keys[l];
   refiner.Balance(work);
-  std::uint64_t hexes = 0;
   for (int pass = 0;; ++pass) {
     if (ctx.cancelled()) return Cancelled("cancelled during refinement");
     ctx.report("refine", std::min(0.95, 0.5 + 0.05 * pass), "closing template patterns");
-    const std::uint64_t splits = refiner.ClosurePass(work, &hexes);
+    const std::uint64_t splits = refiner.ClosurePass(work, pass == 0);
     if (splits == 0) break;
     fig.closure_refinements += splits;
     refiner.Balance(work);
   }
+  const std::uint64_t hexes = refiner.CountHexes();
   if (hexes > budget) return OverBudget(hexes, budget, "counted exactly from the refinement plan, before meshing");
   plan->hexes = hexes;
   fig.base_cells = grid.n;

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "core/hex_numbering.h"
+#include "core/parallel.h"
 
 namespace hexmesh {
 namespace {
@@ -89,34 +90,81 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
   q.hexes = nh;
   q.boundary_quads = mesh.quad_count();
 
-  // Per hex: scaled Jacobian, g_i, volume per material.
+  // Per hex: scaled Jacobian, g_i, volume per material. Axis-aligned boxes (plain cells and
+  // full splits, most of a tree mesh) take a closed form: SJ 1, volume dx dy dz.
   std::map<int, std::size_t> slot;
   for (const Region& r : mesh.regions) {
     slot[r.material] = q.materials.size();
     q.materials.push_back({r.material, r.name, 0, 0.0});
   }
+  for (int m : mesh.hex_material)
+    if (slot.emplace(m, q.materials.size()).second) q.materials.push_back({m, "material " + std::to_string(m), 0, 0.0});
+  std::vector<std::size_t> slot_of(mesh.hex_material.size());
+  for (std::size_t h = 0; h < nh; ++h) slot_of[h] = slot[mesh.hex_material[h]];
+  struct Partial {
+    double sj_min = 1.0, sj_sum = 0.0, g_sum = 0.0;
+    std::array<std::uint64_t, 20> histogram{};
+    std::uint64_t below_0 = 0, below_0_2 = 0, below_0_5 = 0;
+    std::vector<std::uint64_t> hexes;
+    std::vector<double> volume;
+  };
+  std::vector<Partial> parts(4);
+  for (auto& p : parts) {
+    p.hexes.assign(q.materials.size(), 0);
+    p.volume.assign(q.materials.size(), 0.0);
+  }
+  const int chunks = detail::ParallelChunks(nh, [&](int chunk, std::size_t begin, std::size_t end) {
+    Partial& part = parts[chunk];
+    for (std::size_t h = begin; h < end; ++h) {
+      const auto p = Corners(mesh, h);
+      double s, g, v;
+      const Eigen::Vector3d d = p[6] - p[0];
+      const bool box = p[1] == Eigen::Vector3d(p[6].x(), p[0].y(), p[0].z()) &&
+                       p[2] == Eigen::Vector3d(p[6].x(), p[6].y(), p[0].z()) &&
+                       p[3] == Eigen::Vector3d(p[0].x(), p[6].y(), p[0].z()) &&
+                       p[4] == Eigen::Vector3d(p[0].x(), p[0].y(), p[6].z()) &&
+                       p[5] == Eigen::Vector3d(p[6].x(), p[0].y(), p[6].z()) &&
+                       p[7] == Eigen::Vector3d(p[0].x(), p[6].y(), p[6].z()) && (d.array() > 0).all();
+      if (box) {
+        auto ratio = [](double a, double b) { return std::min(a, b) / std::max(a, b); };
+        s = 1.0;
+        v = d.x() * d.y() * d.z();
+        g = 1.0 - (2 * ratio(d.x(), d.y()) + 2 * ratio(d.x(), d.z()) + 2 * ratio(d.y(), d.z())) / 6.0;
+      } else {
+        s = ScaledJacobian(p);
+        v = HexVolume(p);
+        g = GeometricIrregularity(p);
+      }
+      part.sj_min = std::min(part.sj_min, s);
+      part.sj_sum += s;
+      ++part.histogram[std::clamp(static_cast<int>(std::floor((s + 1.0) / 0.1)), 0, 19)];
+      part.below_0 += s < 0;
+      part.below_0_2 += s < 0.2;
+      part.below_0_5 += s < 0.5;
+      part.g_sum += g;
+      ++part.hexes[slot_of[h]];
+      part.volume[slot_of[h]] += v;
+    }
+  });
   auto& sj = q.scaled_jacobian;
   sj.min = nh ? 1.0 : 0.0;
   double sj_sum = 0, g_sum = 0;
-  for (std::size_t h = 0; h < nh; ++h) {
-    const auto p = Corners(mesh, h);
-    const double s = ScaledJacobian(p);
-    sj.min = std::min(sj.min, s);
-    sj_sum += s;
-    const int bin = std::clamp(static_cast<int>(std::floor((s + 1.0) / 0.1)), 0, 19);
-    ++sj.histogram[bin];
-    sj.below_0 += s < 0;
-    sj.below_0_2 += s < 0.2;
-    sj.below_0_5 += s < 0.5;
-    g_sum += GeometricIrregularity(p);
-    auto it = slot.find(mesh.hex_material[h]);
-    if (it == slot.end()) {
-      it = slot.emplace(mesh.hex_material[h], q.materials.size()).first;
-      q.materials.push_back({mesh.hex_material[h], "material " + std::to_string(mesh.hex_material[h]), 0, 0.0});
+  for (int c = 0; c < chunks; ++c) {
+    const Partial& part = parts[c];
+    sj.min = std::min(sj.min, part.sj_min);
+    sj_sum += part.sj_sum;
+    g_sum += part.g_sum;
+    for (int b = 0; b < 20; ++b) sj.histogram[b] += part.histogram[b];
+    sj.below_0 += part.below_0;
+    sj.below_0_2 += part.below_0_2;
+    sj.below_0_5 += part.below_0_5;
+    for (std::size_t m = 0; m < q.materials.size(); ++m) {
+      q.materials[m].hexes += part.hexes[m];
+      q.materials[m].volume += part.volume[m];
     }
-    ++q.materials[it->second].hexes;
-    q.materials[it->second].volume += HexVolume(p);
   }
+  q.materials.erase(std::remove_if(q.materials.begin(), q.materials.end(), [](const MaterialStats& m) { return m.hexes == 0; }),
+                    q.materials.end());
   sj.mean = nh ? sj_sum / static_cast<double>(nh) : 0.0;
   q.eps_g = nh ? g_sum / static_cast<double>(nh) : 0.0;
   std::sort(q.materials.begin(), q.materials.end(),
@@ -136,25 +184,33 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
         incident[fill[v]++] = static_cast<std::uint32_t>(8 * h + c);  // hex slot
       }
   }
+  std::array<double, 4> dev_part{};
+  std::array<std::uint64_t, 4> inner_part{};
+  const int node_chunks = detail::ParallelChunks(nn, [&](int chunk, std::size_t begin, std::size_t end) {
+    std::vector<std::uint32_t> nbr;
+    for (std::size_t n = begin; n < end; ++n) {
+      const Eigen::Vector3d x = mesh.node(n);
+      bool on_box = false;
+      for (int a = 0; a < 3; ++a) on_box = on_box || x[a] == domain_min[a] || x[a] == domain_max[a];
+      if (on_box) continue;
+      nbr.clear();
+      for (std::uint32_t s = offset[n]; s < offset[n + 1]; ++s) {
+        const std::uint32_t slot_id = incident[s];
+        const std::size_t h = slot_id / 8;
+        const int c = static_cast<int>(slot_id % 8);
+        for (int k = 0; k < 3; ++k) nbr.push_back(mesh.hexes[8 * h + hex::kCornerFrame[c][k]]);
+      }
+      std::sort(nbr.begin(), nbr.end());
+      const auto degree = std::unique(nbr.begin(), nbr.end()) - nbr.begin();
+      dev_part[chunk] += std::abs(static_cast<double>(degree) - 6.0);
+      ++inner_part[chunk];
+    }
+  });
   double dev_sum = 0;
   std::uint64_t inner = 0;
-  std::vector<std::uint32_t> nbr;
-  for (std::size_t n = 0; n < nn; ++n) {
-    const Eigen::Vector3d x = mesh.node(n);
-    bool on_box = false;
-    for (int a = 0; a < 3; ++a) on_box = on_box || x[a] == domain_min[a] || x[a] == domain_max[a];
-    if (on_box) continue;
-    nbr.clear();
-    for (std::uint32_t s = offset[n]; s < offset[n + 1]; ++s) {
-      const std::uint32_t slot_id = incident[s];
-      const std::size_t h = slot_id / 8;
-      const int c = static_cast<int>(slot_id % 8);
-      for (int k = 0; k < 3; ++k) nbr.push_back(mesh.hexes[8 * h + hex::kCornerFrame[c][k]]);
-    }
-    std::sort(nbr.begin(), nbr.end());
-    const auto degree = std::unique(nbr.begin(), nbr.end()) - nbr.begin();
-    dev_sum += std::abs(static_cast<double>(degree) - 6.0);
-    ++inner;
+  for (int c = 0; c < node_chunks; ++c) {
+    dev_sum += dev_part[c];
+    inner += inner_part[c];
   }
   q.inner_nodes = inner;
   q.eps_t = inner ? dev_sum / static_cast<double>(inner) : 0.0;

@@ -65,7 +65,22 @@ std::uint8_t MapMask(const Symmetry& s, std::uint8_t mask) {
 struct Library {
   std::array<TemplateKind, 256> kind;
   std::array<std::vector<LocalHex>, 256> hexes;
+  std::array<TemplateMesh, 256> indexed;
 };
+
+TemplateMesh Index(const std::vector<LocalHex>& hexes) {
+  TemplateMesh out;
+  for (const LocalHex& h : hexes) {
+    std::array<std::uint16_t, 8> ids{};
+    for (int c = 0; c < 8; ++c) {
+      auto it = std::find(out.nodes.begin(), out.nodes.end(), h.corner[c]);
+      if (it == out.nodes.end()) it = out.nodes.insert(out.nodes.end(), h.corner[c]);
+      ids[c] = static_cast<std::uint16_t>(it - out.nodes.begin());
+    }
+    out.hexes.push_back(ids);
+  }
+  return out;
+}
 
 template <std::size_t N>
 std::vector<LocalHex> ToVector(const LocalHex (&table)[N]) {
@@ -127,6 +142,7 @@ Library BuildLibrary() {
       }
     }
   }
+  for (int m = 0; m < 256; ++m) lib.indexed[m] = Index(lib.hexes[m]);
   return lib;
 }
 
@@ -140,6 +156,8 @@ const Library& GetLibrary() {
 TemplateKind ClassifyCornerMask(std::uint8_t mask) { return GetLibrary().kind[mask]; }
 
 const std::vector<LocalHex>& TemplateHexes(std::uint8_t mask) { return GetLibrary().hexes[mask]; }
+
+const TemplateMesh& TemplateIndexedMesh(std::uint8_t mask) { return GetLibrary().indexed[mask]; }
 
 int TemplateHexCount(std::uint8_t mask) {
   return static_cast<int>(GetLibrary().hexes[mask].size());

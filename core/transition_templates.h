@@ -42,4 +42,12 @@ const std::vector<LocalHex>& TemplateHexes(std::uint8_t mask);
 // Number of hexes TemplateHexes(mask) holds (0 when illegal).
 int TemplateHexCount(std::uint8_t mask);
 
+// The same hexes as an indexed mesh: each distinct node once, hexes as indices into `nodes`
+// (so a mesh builder looks each node up once per cell rather than once per hex corner).
+struct TemplateMesh {
+  std::vector<std::array<int, 3>> nodes;
+  std::vector<std::array<std::uint16_t, 8>> hexes;
+};
+const TemplateMesh& TemplateIndexedMesh(std::uint8_t mask);
+
 }  // namespace hexmesh
