@@ -270,8 +270,11 @@ class MeshData:
 
 
 def read_mesh(path, fails, material_of_name):
+    import contextlib
+    import io
     import meshio
-    mesh = meshio.read(path)
+    with contextlib.redirect_stdout(io.StringIO()):  # meshio's .msh reader prints a blank line
+        mesh = meshio.read(path)
     d = MeshData(path)
     d.points = np.asarray(mesh.points, dtype=float)
     if d.points.ndim != 2 or d.points.shape[1] != 3:
@@ -829,7 +832,7 @@ def compare_stats(d, where, stats, N, Hn, n_inner, eps_t, eps_g, sj, out, fails)
         fails.check(close(out.volume.get(mine_m, 0.0), volume, REL_COUNT_VOLUME), where,
                     f"material {m} {name!r}: stats volume {volume!r}, file {out.volume.get(mine_m, 0.0)!r}")
         fname = d.material_names.get(mine_m)
-        if fname is not None:
+        if fname is not None and getattr(d, "names_from_file", True):
             expected = abaqus_name(name) if d.face_based else name
             fails.check(fname.lower().startswith(expected.lower()), where,
                         f"material {m}: file names it {fname!r}, stats {name!r}")
@@ -1038,6 +1041,7 @@ def main(argv=None):
 
     fails = Failures()
     results = []
+    display_names = {m: n for n, m in material_of_name.items()}
     for path in args.meshes:
         if not os.path.exists(path):
             fails.add(path, "file does not exist")
@@ -1053,6 +1057,9 @@ def main(argv=None):
             fails.add(path, f"meshio cannot read it: {type(e).__name__}: {e}")
             continue
         log(f"{os.path.basename(path)}: read by meshio in {time.time() - t0:.1f} s")
+        d.names_from_file = bool(d.material_names)
+        if not d.material_names:  # .vtu: names from the stats / model, for the messages only
+            d.material_names = {int(m): display_names.get(int(m), "") for m in np.unique(d.material)}
         v = verify(d, args, model, stats, drm, fails, log)
         results.append((path, v))
         if ext == ".msh" and not args.no_gmsh:
