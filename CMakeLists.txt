@@ -33,7 +33,7 @@ endfunction()
 
 # One target per folder, each with a hexmesh:: alias. The repository root is the include root
 # ("core/model.h"); generated protobuf headers are "hexmesh/v1/mesh.pb.h".
-foreach(dir core io proto convert client)
+foreach(dir core io proto convert client stream server)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

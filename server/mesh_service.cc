@@ -1,0 +1,451 @@
+#include "server/mesh_service.h"
+
+#include <atomic>
+#include <deque>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "convert/grpc_status.h"
+#include "convert/model_from_proto.h"
+#include "convert/quality_to_proto.h"
+#include "core/pipeline.h"
+#include "server/logging.h"
+#include "server/metrics.h"
+#include "server/worker_pool.h"
+#include "stream/mesh_stream.h"
+
+namespace hexmesh::server {
+
+using Clock = std::chrono::steady_clock;
+
+const char* StatusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    default: return "UNKNOWN";
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// What every call has: identity for the log line, the cancel flag, the final status.
+
+class CallBase {
+ public:
+  CallBase(MeshServiceImpl* service, const char* method, grpc::CallbackServerContext* context,
+           const v1::MeshRequest* request)
+      : service_(service),
+        method_(method),
+        context_(context),
+        request_(request),
+        peer_(context->peer()),
+        name_(request->name()),
+        start_(Clock::now()),
+        deadline_(context->deadline()) {}
+  virtual ~CallBase() = default;
+
+  // The server gives up on the call (grace period over): stop the work.
+  virtual void Cancel() { cancel_.store(true); }
+  virtual void Heartbeat(Clock::time_point /*now*/) {}
+
+  const char* method() const { return method_; }
+  const std::string& peer() const { return peer_; }
+  const std::string& name() const { return name_; }
+  double seconds() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  std::uint64_t hexes() const { return hexes_; }
+
+  // The status as the client saw it: a client that went away saw CANCELLED or, past its
+  // deadline, DEADLINE_EXCEEDED, whatever the server meant to send.
+  grpc::Status outcome() const {
+    if (client_cancelled_.load()) {
+      const bool past_deadline = deadline_ != std::chrono::system_clock::time_point::max() &&
+                                 std::chrono::system_clock::now() >= deadline_;
+      return past_deadline ? grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "deadline exceeded")
+                           : grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by the client");
+    }
+    return status_;
+  }
+
+ protected:
+  RunContext MakeRunContext() {
+    RunContext ctx;
+    ctx.cancel = &cancel_;
+    if (LogEnabled(Level::kDebug)) {
+      ctx.log = [this](LogLevel level, std::string_view message) {
+        Log(level == LogLevel::kWarning ? Level::kWarn : Level::kDebug, message,
+            {{"method", method_}, {"peer", peer_}});
+      };
+    }
+    return ctx;
+  }
+
+  MeshServiceImpl* service_;
+  const char* method_;
+  grpc::CallbackServerContext* context_;
+  const v1::MeshRequest* request_;
+  std::string peer_;
+  std::string name_;
+  Clock::time_point start_;
+  std::chrono::system_clock::time_point deadline_;
+  std::atomic<bool> cancel_{false};
+  std::atomic<bool> client_cancelled_{false};
+  grpc::Status status_;  // set before Finish
+  std::uint64_t hexes_ = 0;
+};
+
+namespace {
+
+grpc::Status Busy(const WorkerPool& pool) {
+  return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                      "server busy: " + std::to_string(pool.workers()) + " meshing workers and a queue of " +
+                          std::to_string(pool.max_queued()) + " are all taken; retry later");
+}
+
+grpc::Status Draining() {
+  return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down; retry on another instance");
+}
+
+grpc::Status CancelledStatus() { return grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"); }
+
+// ---------------------------------------------------------------------------------------
+// Generate: a server-streaming reactor fed by the worker.
+
+class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>, public CallBase {
+ public:
+  // Chunks waiting behind the one being written: the stream's whole buffer.
+  static constexpr std::size_t kSendDepth = 2;
+  static constexpr auto kQuiet = std::chrono::milliseconds(500);
+
+  GenerateCall(MeshServiceImpl* service, grpc::CallbackServerContext* context, const v1::MeshRequest* request)
+      : CallBase(service, "Generate", context, request) {}
+
+  // Ends the call at once (not taken): no write has been started.
+  void Reject(grpc::Status status) { Close(std::move(status)); }
+
+  // On a worker.
+  void Run() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      started_ = true;
+    }
+    if (cancel_.load()) return Close(CancelledStatus());
+    SendProgress("validate", 0.0, "checking the request");
+    auto chunk_bytes = stream::EffectiveChunkBytes(request_->chunk_bytes());
+    if (!chunk_bytes) return Close(convert::ToGrpcStatus(chunk_bytes.error()));
+    auto model = convert::ModelFromProto(*request_);
+    if (!model) return Close(convert::ToGrpcStatus(model.error()));
+    GenerateOptions options;
+    options.max_elements_cap = service_->config().max_elements;
+    if (request_->has_drm()) {
+      auto drm = convert::DrmFromProto(request_->drm(), "drm");
+      if (!drm) return Close(convert::ToGrpcStatus(drm.error()));
+      options.drm_edits = std::move(*drm);
+    }
+    RunContext ctx = MakeRunContext();
+    ctx.progress = [this](std::string_view stage, double fraction, std::string_view message) {
+      SendProgress(stage, fraction, message);
+    };
+
+    v1::QualityReport report;
+    {
+      auto result = GenerateMesh(*model, options, ctx);
+      if (!result) return Close(convert::ToGrpcStatus(result.error()));
+      const HexMesh& mesh = result->mesh;
+      hexes_ = mesh.hex_count();
+      report = convert::QualityToProto(*result, model->name);
+      stream::MeshChunker chunker(mesh, *chunk_bytes);
+      v1::GenerateResponse message;
+      while (chunker.Next(&message)) {
+        if (!Send(std::move(message))) return Close(CancelledStatus());
+        message = v1::GenerateResponse();
+      }
+      Log(Level::kDebug, "mesh streamed", {{"peer", peer_}, {"messages", chunker.messages()}});
+    }  // the mesh is freed here, before the last message
+    v1::GenerateResponse last;
+    *last.mutable_quality() = std::move(report);
+    if (!Send(std::move(last))) return Close(CancelledStatus());
+    Close(grpc::Status::OK);
+  }
+
+  void Cancel() override {
+    cancel_.store(true);
+    std::lock_guard<std::mutex> lock(mu_);
+    broken_ = true;
+    queue_.clear();
+    wake_.notify_all();
+  }
+
+  void Heartbeat(Clock::time_point now) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (closed_ || broken_ || streaming_ || now - last_progress_ < kQuiet) return;
+    if (!started_) {
+      QueueProgressLocked("queued", 0.0, "waiting for a meshing worker", now);
+    } else {
+      QueueProgressLocked(stage_, fraction_, message_.empty() ? "working" : message_, now);
+    }
+    StartNextAndUnlock(lock);
+  }
+
+  // gRPC reactions.
+  void OnWriteDone(bool ok) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    writing_ = false;
+    if (!ok) {
+      broken_ = true;
+      queue_.clear();
+    }
+    wake_.notify_all();
+    StartNextAndUnlock(lock);
+  }
+
+  void OnCancel() override {
+    client_cancelled_.store(true);
+    Cancel();
+  }
+
+  void OnDone() override {
+    service_->Finished(this);
+    delete this;
+  }
+
+ private:
+  // The core's progress (worker thread): replaces a progress event still waiting.
+  void SendProgress(std::string_view stage, double fraction, std::string_view message) {
+    std::unique_lock<std::mutex> lock(mu_);
+    stage_ = std::string(stage);
+    fraction_ = fraction;
+    message_ = std::string(message);
+    if (closed_ || broken_ || streaming_) return;
+    QueueProgressLocked(stage_, fraction_, message_, Clock::now());
+    StartNextAndUnlock(lock);
+  }
+
+  void QueueProgressLocked(const std::string& stage, double fraction, const std::string& message,
+                           Clock::time_point now) {
+    v1::GenerateResponse event;
+    v1::Progress* p = event.mutable_progress();
+    p->set_stage(stage);
+    p->set_fraction(fraction);
+    p->set_message(message);
+    p->set_hexes_so_far(hexes_);
+    if (!queue_.empty() && queue_.back().has_progress())
+      queue_.back() = std::move(event);
+    else
+      queue_.push_back(std::move(event));
+    last_progress_ = now;
+  }
+
+  // A chunk or the report (worker thread): waits while kSendDepth messages wait; false
+  // when the client is gone or the server cancelled the call.
+  bool Send(v1::GenerateResponse message) {
+    std::unique_lock<std::mutex> lock(mu_);
+    streaming_ = true;
+    wake_.wait(lock, [this] { return broken_ || queue_.size() < kSendDepth; });
+    if (broken_) return false;
+    queue_.push_back(std::move(message));
+    StartNextAndUnlock(lock);
+    return true;
+  }
+
+  // After the last message (or instead of any): the status goes out once the writes are done.
+  // The call may be deleted as soon as Finish has been called: nothing touches it after.
+  void Close(grpc::Status status) {
+    std::unique_lock<std::mutex> lock(mu_);
+    closed_ = true;
+    status_ = std::move(status);
+    if (broken_) queue_.clear();
+    StartNextAndUnlock(lock);
+  }
+
+  // Starts the next write if none is running, or calls Finish when closed and nothing is
+  // left; gRPC is called without the lock held.
+  void StartNextAndUnlock(std::unique_lock<std::mutex>& lock) {
+    if (writing_ || finish_called_) return;
+    if (!queue_.empty() && !broken_) {
+      current_ = std::move(queue_.front());
+      queue_.pop_front();
+      writing_ = true;
+      wake_.notify_all();
+      lock.unlock();
+      StartWrite(&current_);
+      return;
+    }
+    if (closed_) {
+      finish_called_ = true;
+      grpc::Status status = status_;
+      lock.unlock();
+      Finish(status);
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable wake_;
+  std::deque<v1::GenerateResponse> queue_;
+  v1::GenerateResponse current_;  // the message being written
+  bool started_ = false;          // a worker took the job
+  bool streaming_ = false;        // the header is out: no more progress events
+  bool writing_ = false;
+  bool broken_ = false;           // the client is gone or the call was cancelled
+  bool closed_ = false;           // no more messages will be sent
+  bool finish_called_ = false;
+  std::string stage_ = "queued", message_;
+  double fraction_ = 0.0;
+  Clock::time_point last_progress_ = Clock::now();
+};
+
+// ---------------------------------------------------------------------------------------
+// Recognize: unary, on a worker too.
+
+class RecognizeCall final : public grpc::ServerUnaryReactor, public CallBase {
+ public:
+  RecognizeCall(MeshServiceImpl* service, grpc::CallbackServerContext* context, const v1::MeshRequest* request,
+                v1::DividedModel* response)
+      : CallBase(service, "Recognize", context, request), response_(response) {}
+
+  void Reject(grpc::Status status) { Close(std::move(status)); }
+
+  void Run() {
+    if (cancel_.load()) return Close(CancelledStatus());
+    auto model = convert::ModelFromProto(*request_);
+    if (!model) return Close(convert::ToGrpcStatus(model.error()));
+    const RunContext ctx = MakeRunContext();
+    auto recognition = RecognizeShapes(*model, RecognizeOptions{}, ctx);
+    if (!recognition) return Close(convert::ToGrpcStatus(recognition.error()));
+    *response_ = convert::DrmToProto(recognition->drm);
+    Close(grpc::Status::OK);
+  }
+
+  void OnCancel() override {
+    client_cancelled_.store(true);
+    cancel_.store(true);
+  }
+
+  void OnDone() override {
+    service_->Finished(this);
+    delete this;
+  }
+
+ private:
+  void Close(grpc::Status status) {
+    status_ = status;
+    Finish(std::move(status));
+  }
+
+  v1::DividedModel* response_;
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// MeshServiceImpl
+
+MeshServiceImpl::MeshServiceImpl(ServiceConfig config, WorkerPool* pool, Metrics* metrics)
+    : config_(config), pool_(pool), metrics_(metrics) {}
+
+MeshServiceImpl::~MeshServiceImpl() = default;
+
+void MeshServiceImpl::Register(CallBase* call) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    calls_.insert(call);
+  }
+  metrics_->CallStarted();
+  Log(Level::kDebug, "call accepted", {{"method", call->method()}, {"peer", call->peer()}, {"name", call->name()}});
+}
+
+void MeshServiceImpl::Finished(CallBase* call) {
+  const grpc::Status status = call->outcome();
+  const double seconds = call->seconds();
+  const char* code = StatusCodeName(status.error_code());
+  if (status.ok()) {
+    Log(Level::kInfo, "call",
+        {{"method", call->method()}, {"peer", call->peer()}, {"name", call->name()}, {"hexes", call->hexes()},
+         {"seconds", seconds}, {"status", code}});
+  } else {
+    Log(Level::kInfo, "call",
+        {{"method", call->method()}, {"peer", call->peer()}, {"name", call->name()}, {"hexes", call->hexes()},
+         {"seconds", seconds}, {"status", code}, {"error", status.error_message()}});
+  }
+  metrics_->CallFinished(call->method(), code, seconds, status.ok() ? call->hexes() : 0);
+  std::lock_guard<std::mutex> lock(mutex_);
+  calls_.erase(call);
+  if (calls_.empty()) idle_.notify_all();
+}
+
+grpc::ServerWriteReactor<v1::GenerateResponse>* MeshServiceImpl::Generate(grpc::CallbackServerContext* context,
+                                                                         const v1::MeshRequest* request) {
+  auto* call = new GenerateCall(this, context, request);
+  Register(call);
+  bool draining;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    draining = draining_;
+  }
+  if (draining) {
+    call->Reject(Draining());
+  } else if (!pool_->TrySubmit([call] { call->Run(); })) {
+    call->Reject(Busy(*pool_));
+  }
+  return call;
+}
+
+grpc::ServerUnaryReactor* MeshServiceImpl::Recognize(grpc::CallbackServerContext* context,
+                                                     const v1::MeshRequest* request, v1::DividedModel* response) {
+  auto* call = new RecognizeCall(this, context, request, response);
+  Register(call);
+  bool draining;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    draining = draining_;
+  }
+  if (draining) {
+    call->Reject(Draining());
+  } else if (!pool_->TrySubmit([call] { call->Run(); })) {
+    call->Reject(Busy(*pool_));
+  }
+  return call;
+}
+
+void MeshServiceImpl::StartDraining() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  draining_ = true;
+}
+
+bool MeshServiceImpl::WaitIdle(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return idle_.wait_until(lock, deadline, [this] { return calls_.empty(); });
+}
+
+void MeshServiceImpl::CancelAll() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (CallBase* call : calls_) call->Cancel();
+}
+
+int MeshServiceImpl::in_flight() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<int>(calls_.size());
+}
+
+void MeshServiceImpl::Heartbeat() {
+  const auto now = Clock::now();
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (CallBase* call : calls_) call->Heartbeat(now);
+  metrics_->SetPool(pool_->busy(), pool_->queued());
+}
+
+}  // namespace hexmesh::server
