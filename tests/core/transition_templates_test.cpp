@@ -50,6 +50,14 @@ TEST(TransitionTemplates, HexCountsPerKind) {
                                                 {TemplateKind::kFull, 27}};
   for (int m : LegalMasks()) EXPECT_EQ(TemplateHexCount(m), expected.at(ClassifyCornerMask(m))) << "mask " << m;
   EXPECT_TRUE(TemplateHexes(0x05).empty());
+  // The indexed form holds the same hexes; the mesh builder keeps at most 64 nodes per cell.
+  for (int m : LegalMasks()) {
+    const TemplateMesh& t = TemplateIndexedMesh(m);
+    ASSERT_EQ(t.hexes.size(), TemplateHexes(m).size());
+    EXPECT_LE(t.nodes.size(), 64u);
+    for (std::size_t h = 0; h < t.hexes.size(); ++h)
+      for (int c = 0; c < 8; ++c) EXPECT_EQ(t.nodes[t.hexes[h][c]], TemplateHexes(m)[h].corner[c]);
+  }
 }
 
 TEST(TransitionTemplates, VolumesSumToTheCellAndJacobiansArePositive) {
