@@ -56,16 +56,6 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
   std::vector<std::uint64_t> node_keys;
   node_keys.reserve(expected_nodes);
 
-  // Corner sets as the closure left them: the marks that choose each leaf's template.
-  std::vector<detail::FlatKeySet> corners;
-  for (int level = 0; level < plan.levels; ++level) {
-    corners.emplace_back(plan.split_keys[level].size() * 4);
-    for (std::uint64_t key : plan.split_keys[level]) {
-      const auto c = plan.cell_packing.Unpack(key);
-      for (const auto& r : hex::kCornerRef) corners.back().Insert(plan.CellKey(c[0] + r[0], c[1] + r[1], c[2] + r[2]));
-    }
-  }
-
   const std::uint64_t R = Pow3(plan.fine_exp);
   constexpr std::size_t kCacheSize = 4096;
   std::vector<std::uint64_t> cache_key(kCacheSize, detail::FlatKeyMap::kEmpty);
@@ -82,7 +72,7 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
       ctx.report("build", static_cast<double>(mesh.hex_material.size()) / static_cast<double>(std::max<std::uint64_t>(total, 1)),
                  "making hexes");
     }
-    const std::uint8_t mask = LeafCornerMask(plan, corners, level, i, j, k);
+    const std::uint8_t mask = LeafCornerMask(plan, level, i, j, k);
     const std::uint64_t cell = Pow3(plan.fine_exp - level);      // cell size in node-lattice units
     const std::uint64_t unit = cell / kTemplateGrid;               // template unit in lattice units
     const std::uint64_t ox = i * cell, oy = j * cell, oz = k * cell;

@@ -43,9 +43,7 @@ class Refiner {
  public:
   Refiner(RefinementPlan& plan, const std::vector<Bubble>& bubbles, double base_size,
           std::uint64_t budget, const RunContext& ctx)
-      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {
-    for (int l = 0; l < plan_.levels; ++l) corners_.emplace_back(64);
-  }
+      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {}
 
   // Initial refinement by size. Returns false on budget or cancel (error_ set).
   bool RefineBySize() {
@@ -94,12 +92,9 @@ class Refiner {
     work[0].clear();
   }
 
-  // Marks a cell split, keeping the corner sets (corners_[L] = corners of split level-L cells,
-  // level-L lattice keys: the marks of level-L leaves) and the list of fresh splits current.
+  // Marks a cell split and remembers it for the next closure pass.
   bool SplitCell(int level, std::uint64_t key) {
     if (!plan_.Split(level, key)) return false;
-    const auto c = plan_.cell_packing.Unpack(key);
-    for (const auto& r : hex::kCornerRef) corners_[level].Insert(plan_.CellKey(c[0] + r[0], c[1] + r[1], c[2] + r[2]));
     fresh_.emplace_back(level, key);
     return true;
   }
@@ -154,7 +149,7 @@ class Refiner {
   std::uint64_t CountHexes() const {
     std::uint64_t count = 0;
     ForEachLeaf(plan_, [&](int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
-      count += static_cast<std::uint64_t>(TemplateHexCount(LeafCornerMask(plan_, corners_, level, i, j, k)));
+      count += static_cast<std::uint64_t>(TemplateHexCount(LeafCornerMask(plan_, level, i, j, k)));
     });
     return count;
   }
@@ -174,7 +169,7 @@ class Refiner {
 
   void Examine(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
                std::vector<std::pair<int, std::uint64_t>>* to_split) const {
-    const std::uint8_t mask = LeafCornerMask(plan_, corners_, level, i, j, k);
+    const std::uint8_t mask = LeafCornerMask(plan_, level, i, j, k);
     const TemplateKind kind = ClassifyCornerMask(mask);
     if (kind == TemplateKind::kIllegal) {
       // Marks confined to one face F come from split cells beyond F's edges and corners:
@@ -280,7 +275,6 @@ class Refiner {
   std::uint64_t budget_;
   const RunContext& ctx_;
   std::uint64_t leaves_ = 0;
-  std::vector<detail::FlatKeySet> corners_;
   std::vector<std::pair<int, std::uint64_t>> fresh_;
   std::optional<Error> error_;
 };
@@ -299,13 +293,12 @@ void CellBox(const RefinementPlan& plan, int level, std::uint64_t i, std::uint64
   }
 }
 
-std::uint8_t LeafCornerMask(const RefinementPlan& plan, const std::vector<detail::FlatKeySet>& corners,
-                            int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+std::uint8_t LeafCornerMask(const RefinementPlan& plan, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) {
   if (level >= plan.levels) return 0;
   std::uint8_t mask = 0;
   for (int c = 0; c < 8; ++c) {
     const auto& r = hex::kCornerRef[c];
-    if (corners[level].Contains(plan.CellKey(i + r[0], j + r[1], k + r[2]))) mask |= static_cast<std::uint8_t>(1u << c);
+    if (plan.corners[level].Contains(plan.CellKey(i + r[0], j + r[1], k + r[2]))) mask |= static_cast<std::uint8_t>(1u << c);
   }
   return mask;
 }
@@ -391,6 +384,7 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
   plan->split.reserve(levels);
   for (int l = 0; l < levels; ++l) plan->split.emplace_back(64);
   plan->split_keys.resize(levels);
+  for (int l = 0; l < levels; ++l) plan->corners.emplace_back(64);
 
   Refiner refiner(*plan, bubbles, model.density.base_size, budget, ctx);
   if (!refiner.RefineBySize()) return refiner.error();

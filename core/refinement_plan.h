@@ -38,15 +38,20 @@ struct RefinementPlan {
   detail::LatticePacking node_packing;   // node lattice coordinates
   std::vector<detail::FlatKeySet> split;  // split[L]: cells of level L that are split, L < levels
   std::vector<std::vector<std::uint64_t>> split_keys;  // the same cells, in insertion order
+  // corners[L]: corners of split level-L cells (level-L lattice keys). A level-L leaf's corner
+  // is marked (finer cells touch it) exactly when it is in this set.
+  std::vector<detail::FlatKeySet> corners;
   std::uint64_t hexes = 0;
 
   std::uint64_t CellKey(std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
     return cell_packing.Pack(i, j, k);
   }
-  // Marks a cell as split; returns false when it already was.
+  // Marks a cell as split (and its corners as marked); returns false when it already was.
   bool Split(int level, std::uint64_t key) {
     if (!split[level].Insert(key)) return false;
     split_keys[level].push_back(key);
+    const auto c = cell_packing.Unpack(key);
+    for (int d = 0; d < 8; ++d) corners[level].Insert(CellKey(c[0] + (d & 1), c[1] + ((d >> 1) & 1), c[2] + (d >> 2)));
     return true;
   }
   bool IsSplit(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
@@ -76,10 +81,9 @@ void ForEachLeaf(const RefinementPlan& plan, F&& f) {
       for (int i = 0; i < n[0]; ++i) rec.Visit(0, i, j, k);
 }
 
-// The corner mask of a leaf: bit c set when corner c is a corner of a split cell of the same
-// level (so finer cells touch it). `corners[L]` holds the corner keys of split level-L cells.
-std::uint8_t LeafCornerMask(const RefinementPlan& plan, const std::vector<detail::FlatKeySet>& corners,
-                            int level, std::uint64_t i, std::uint64_t j, std::uint64_t k);
+// The corner mask of a leaf: bit c (canonical corner c) set when that corner is a corner of a
+// split cell of the same level, so finer cells touch it.
+std::uint8_t LeafCornerMask(const RefinementPlan& plan, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k);
 
 // Physical box of a cell.
 void CellBox(const RefinementPlan& plan, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
