@@ -109,3 +109,66 @@ TEST(GenerateMesh, DrmEditChangesTheMesh) {
 
 }  // namespace
 }  // namespace hexmesh
+
+namespace hexmesh {
+namespace {
+
+// Random small models (fixed seeds): overlapping boxes and L-prisms, bubbles anywhere, odd
+// domain proportions. Every mesh must conform, keep exact volumes and honour the bubbles.
+TEST(GenerateMesh, RandomModelsAreSound) {
+  std::uint64_t state = 12345;
+  auto next = [&]() {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / static_cast<double>(1ULL << 53);
+  };
+  auto pick = [&](double lo, double hi) { return lo + (hi - lo) * next(); };
+  for (int trial = 0; trial < 12; ++trial) {
+    Model m;
+    const Eigen::Vector3d size(pick(20, 60), pick(20, 60), pick(20, 60));
+    m.domain.box = {{0, 0, 0}, size};
+    m.domain.name = "air";
+    const int bodies = 1 + trial % 4;
+    for (int b = 0; b < bodies; ++b) {
+      Eigen::Vector3d lo, hi;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::round(pick(-5, size[a] - 5));
+        hi[a] = std::max(std::min(lo[a] + std::round(pick(2, size[a] / 2)), size[a] + 3), 1.0);
+      }
+      if (b % 2 == 0) {
+        m.bodies.push_back({"box" + std::to_string(b), 2 + b % 3, Box{lo, hi}});
+      } else {
+        Prism p;  // an L in the (z, x) plane, extruded along y
+        p.axis = Axis::kY;
+        p.low = lo.y();
+        p.high = hi.y();
+        const double z0 = lo.z(), z1 = hi.z(), x0 = lo.x(), x1 = hi.x();
+        const double zm = std::round(0.5 * (z0 + z1)), xm = std::round(0.5 * (x0 + x1));
+        if (zm <= z0 || zm >= z1 || xm <= x0 || xm >= x1) continue;
+        p.outline = {{z0, x0}, {z1, x0}, {z1, xm}, {zm, xm}, {zm, x1}, {z0, x1}};
+        m.bodies.push_back({"prism" + std::to_string(b), 2 + b % 3, p});
+      }
+    }
+    m.density.base_size = pick(4, 8);
+    m.density.bubbles = {{{pick(0, size.x()), pick(0, size.y()), pick(0, size.z())}, pick(3, 10), pick(0.5, 2)}};
+    if (trial % 3 == 0) m.density.vertex_bubbles = {2, m.density.base_size / 3};
+    // Without plane merging every body keeps its exact volume; with it, a body whose faces
+    // moved must be named in the lost-volume list.
+    GenerateOptions exact;
+    exact.recognize.merge_tolerance = 0;
+    const auto r = GenerateMesh(m, exact, {});
+    ASSERT_TRUE(r.ok()) << "trial " << trial << ": " << r.error().message;
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    // Random planes make thin intervals and so stretched cells: only positivity is asked here.
+    ExpectSound(m, *r, 0.0);
+    const auto merged = GenerateMesh(m, {}, {});
+    ASSERT_TRUE(merged.ok());
+    EXPECT_EQ(testing::CheckConformity(merged->mesh, m.domain.box), "");
+    if (merged->recognition.lost.empty()) {
+      const auto want = testing::ExactMaterialVolumes(m);
+      for (const MaterialStats& s : merged->quality.materials) EXPECT_NEAR(s.volume, want.at(s.material), 1e-9 * s.volume);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hexmesh
