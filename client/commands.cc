@@ -13,6 +13,7 @@
 
 #include "client/exit_codes.h"
 #include "client/files.h"
+#include "client/remote.h"
 #include "client/report.h"
 #include "convert/json.h"
 #include "convert/model_from_proto.h"
@@ -20,6 +21,7 @@
 #include "core/pipeline.h"
 #include "core/quality.h"
 #include "io/mesh_writers.h"
+#include "stream/status_name.h"
 
 namespace hexmesh::cli {
 namespace {
@@ -41,13 +43,31 @@ int FailWith(const Error& error, const std::string& context) {
   return Fail(ExitCodeFor(error.code), message);
 }
 
-// Progress on stderr, one rewritten line, at most 10 updates a second.
+std::string JsonString(std::string_view s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buffer[8];
+      std::snprintf(buffer, sizeof buffer, "\\u%04x", c);
+      out += buffer;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// Progress on stderr: one rewritten line (a terminal), or one JSON object per line
+// (--progress json); at most 10 updates a second within a stage.
 class ProgressLine {
  public:
-  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  explicit ProgressLine(bool enabled, bool json = false) : enabled_(enabled || json), json_(json) {}
   ~ProgressLine() { Clear(); }
 
-  void Update(std::string_view stage, double fraction, std::string_view message) {
+  void Update(std::string_view stage, double fraction, std::string_view message, std::uint64_t hexes_so_far = 0) {
     if (!enabled_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     const auto now = std::chrono::steady_clock::now();
@@ -55,15 +75,24 @@ class ProgressLine {
     if (!new_stage && fraction < 1.0 && now - last_ < std::chrono::milliseconds(100)) return;
     last_ = now;
     stage_ = std::string(stage);
-    std::string line = "\r\033[K" + stage_ + " " + std::to_string(static_cast<int>(fraction * 100.0 + 0.5)) + "%";
-    if (!message.empty()) line += " " + std::string(message);
+    std::string line;
+    if (json_) {
+      char number[32];
+      std::snprintf(number, sizeof number, "%.4f", fraction);
+      line = "{\"event\":\"progress\",\"stage\":" + JsonString(stage) + ",\"fraction\":" + number +
+             ",\"message\":" + JsonString(message) + ",\"hexes_so_far\":" + std::to_string(hexes_so_far) + "}\n";
+    } else {
+      line = "\r\033[K" + stage_ + " " + std::to_string(static_cast<int>(fraction * 100.0 + 0.5)) + "%";
+      if (!message.empty()) line += " " + std::string(message);
+      if (hexes_so_far > 0) line += " (" + std::to_string(hexes_so_far) + " hexes)";
+      shown_ = true;
+    }
     std::fputs(line.c_str(), stderr);
     std::fflush(stderr);
-    shown_ = true;
   }
 
   void Clear() {
-    if (!enabled_) return;
+    if (!enabled_ || json_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     if (shown_) {
       std::fputs("\r\033[K", stderr);
@@ -74,6 +103,7 @@ class ProgressLine {
 
  private:
   bool enabled_;
+  bool json_;
   std::mutex mutex_;
   std::string stage_;
   std::chrono::steady_clock::time_point last_{};
@@ -98,11 +128,38 @@ RunContext MakeContext(const CommonOptions& common, ProgressLine* progress) {
   return ctx;
 }
 
-bool ProgressWanted(const CommonOptions& common) { return !common.quiet && ::isatty(STDERR_FILENO) == 1; }
-
 bool Interrupted(const CommonOptions& common) {
   return common.cancel != nullptr && common.cancel->load(std::memory_order_relaxed);
 }
+
+bool ProgressWanted(const CommonOptions& common) {
+  return common.progress == ProgressMode::kAuto && !common.quiet && ::isatty(STDERR_FILENO) == 1;
+}
+bool ProgressJson(const CommonOptions& common) { return common.progress == ProgressMode::kJson; }
+
+RemoteOptions Remote(const CommonOptions& common) {
+  RemoteOptions options;
+  options.server = common.server;
+  options.deadline_seconds = common.deadline_seconds;
+  options.cancel = common.cancel;
+  return options;
+}
+
+// A failed server call: 130 when Ctrl-C cancelled it, else 64 + its status code.
+int FailCall(const grpc::Status& status, const CommonOptions& common, const std::string& context) {
+  if (Interrupted(common) && status.error_code() == grpc::StatusCode::CANCELLED) {
+    std::cerr << "hexmesh: interrupted" << std::endl;
+    return kExitInterrupted;
+  }
+  std::string message = "server " + common.server + ": " + stream::StatusCodeName(status.error_code());
+  if (!status.error_message().empty()) {
+    message += ": ";
+    if (!context.empty() && status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) message += context + ": ";
+    message += status.error_message();
+  }
+  return Fail(kExitCallBase + static_cast<int>(status.error_code()), message);
+}
+
 
 // Reads and converts the model file; on failure prints the error and sets `exit_code`.
 struct LoadedModel {
@@ -174,30 +231,60 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
     auto drm = convert::DrmFromProto(*drm_message, "drm");
     if (!drm) return FailWith(drm.error(), command.drm_path);
     options.drm_edits = std::move(*drm);
+    *loaded->request.mutable_drm() = std::move(*drm_message);  // what a server gets
   } else if (loaded->request.has_drm()) {
     auto drm = convert::DrmFromProto(loaded->request.drm(), "drm");
     if (!drm) return FailWith(drm.error(), command.model_path);
     options.drm_edits = std::move(*drm);
   }
-
-  // 3. Mesh.
-  ProgressLine progress(ProgressWanted(common));
-  const RunContext ctx = MakeContext(common, &progress);
-  auto result = GenerateMesh(loaded->model, options, ctx);
-  progress.Clear();
-  if (!result) {
-    const std::string context = result.error().code == ErrorCode::kInvalidArgument
-                                    ? (command.drm_path.empty() ? command.model_path : command.model_path + " / " + command.drm_path)
-                                    : std::string();
-    return FailWith(result.error(), context);
+  const std::string input_context =
+      command.drm_path.empty() ? command.model_path : command.model_path + " / " + command.drm_path;
+  const bool remote = !common.server.empty();
+  if (remote) {
+    // The input files are checked here, as the local run checks them, so that an invalid
+    // file is exit 65 whichever backend meshes it (recognition is cheap; meshing is not).
+    if (Status s = ValidateModel(loaded->model); !s) return FailWith(s.error(), command.model_path);
+    if (options.drm_edits) {
+      auto recognized = RecognizeShapes(loaded->model, RecognizeOptions{}, RunContext{});
+      if (!recognized) return FailWith(recognized.error(), command.model_path);
+      auto edited = ApplyDrmEdits(loaded->model, *recognized, *options.drm_edits);
+      if (!edited) return FailWith(edited.error(), input_context);
+    }
   }
-  const MeshResult& mesh_result = *result;
+
+  // 3. Mesh, here or on the server; either way a HexMesh and its quality report.
+  ProgressLine progress(ProgressWanted(common), ProgressJson(common));
+  std::optional<MeshResult> local_result;
+  RemoteMesh remote_result;
+  const HexMesh* mesh = nullptr;
+  v1::QualityReport report;
+  if (!remote) {
+    const RunContext ctx = MakeContext(common, &progress);
+    auto result = GenerateMesh(loaded->model, options, ctx);
+    progress.Clear();
+    if (!result) {
+      const std::string context = result.error().code == ErrorCode::kInvalidArgument ? input_context : std::string();
+      return FailWith(result.error(), context);
+    }
+    local_result = std::move(*result);
+    mesh = &local_result->mesh;
+    report = convert::QualityToProto(*local_result, loaded->model.name);
+  } else {
+    grpc::Status status = RemoteGenerate(
+        loaded->request, Remote(common),
+        [&progress](const v1::Progress& p) { progress.Update(p.stage(), p.fraction(), p.message(), p.hexes_so_far()); },
+        &remote_result);
+    progress.Clear();
+    if (!status.ok()) return FailCall(status, common, input_context);
+    mesh = &remote_result.mesh;
+    report = std::move(remote_result.quality);
+  }
 
   // 4. Outputs: each file is written to a temporary and renamed, so none is half-written.
   std::vector<std::string> written;
   const auto write_start = std::chrono::steady_clock::now();
   if (!command.outputs.empty()) {
-    const std::vector<double> scaled_jacobian = ScaledJacobians(mesh_result.mesh);
+    const std::vector<double> scaled_jacobian = ScaledJacobians(*mesh);
     io::WriteOptions write_options;
     write_options.msh = command.binary ? io::MshEncoding::kBinary : io::MshEncoding::kAscii;
     for (const std::string& path : command.outputs) {
@@ -206,7 +293,7 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
         return kExitInterrupted;
       }
       progress.Update("write", 0.0, path);
-      Status s = io::WriteMeshFile(path, mesh_result.mesh, scaled_jacobian, write_options);
+      Status s = io::WriteMeshFile(path, *mesh, scaled_jacobian, write_options);
       progress.Clear();
       if (!s) {
         const bool io_failure = s.error().message.rfind("cannot write", 0) == 0;
@@ -216,7 +303,6 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
     }
   }
 
-  v1::QualityReport report = convert::QualityToProto(mesh_result, loaded->model.name);
   if (!command.outputs.empty()) {
     v1::StageSeconds* write = report.add_stage_seconds();
     write->set_stage("write");
@@ -242,7 +328,22 @@ int RunRecognize(const RecognizeCommand& command, const CommonOptions& common) {
 
   if (Status s = ValidateModel(loaded->model); !s) return FailWith(s.error(), command.model_path);
 
-  ProgressLine progress(ProgressWanted(common));
+  if (!common.server.empty()) {
+    v1::DividedModel drm;
+    grpc::Status status = RemoteRecognize(loaded->request, Remote(common), &drm);
+    if (!status.ok()) return FailCall(status, common, command.model_path);
+    auto checked = convert::DrmFromProto(drm, "drm");
+    if (!checked) return Fail(kExitInternal, "server " + common.server + ": invalid divided model: " + checked.error().message);
+    Status s = WriteFileAtomic(command.output, convert::ToJson(drm));
+    if (!s) return Fail(kExitIoErr, s.error().message);
+    Recognition recognition;
+    recognition.drm = std::move(*checked);
+    PrintDrmSummary(std::cout, loaded->model.name, recognition, command.output, /*figures_known=*/false);
+    std::cout.flush();
+    return Interrupted(common) ? kExitInterrupted : kExitOk;
+  }
+
+  ProgressLine progress(ProgressWanted(common), ProgressJson(common));
   const RunContext ctx = MakeContext(common, &progress);
   auto recognition = RecognizeShapes(loaded->model, RecognizeOptions{}, ctx);
   progress.Clear();
@@ -257,6 +358,16 @@ int RunRecognize(const RecognizeCommand& command, const CommonOptions& common) {
   PrintDrmSummary(std::cout, loaded->model.name, *recognition, command.output);
   std::cout.flush();
   return Interrupted(common) ? kExitInterrupted : kExitOk;
+}
+
+int RunHealth(const HealthCommand& command, const CommonOptions& common) {
+  int serving = 0;
+  grpc::Status status = RemoteHealth(Remote(common), command.service, &serving);
+  if (!status.ok()) return FailCall(status, common, "");
+  static constexpr const char* kNames[] = {"UNKNOWN", "SERVING", "NOT_SERVING", "SERVICE_UNKNOWN"};
+  const char* name = serving >= 0 && serving <= 3 ? kNames[serving] : "UNKNOWN";
+  std::cout << common.server << (command.service.empty() ? "" : " " + command.service) << ": " << name << std::endl;
+  return serving == 1 ? kExitOk : kExitNotServing;
 }
 
 }  // namespace hexmesh::cli

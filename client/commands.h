@@ -8,10 +8,19 @@
 
 namespace hexmesh::cli {
 
+enum class ProgressMode {
+  kAuto,  // a rewritten line on stderr when stderr is a terminal (and not --quiet)
+  kJson,  // one JSON object per event and line on stderr, for pipelines
+  kNone,
+};
+
 struct CommonOptions {
   bool quiet = false;   // no progress or log lines on stderr
   int verbose = 0;      // 1: info log lines on stderr, 2: debug too
   const std::atomic<bool>* cancel = nullptr;  // raised by SIGINT / SIGTERM
+  std::string server;   // host:port of a hexmesh-server; "" = mesh in this process
+  double deadline_seconds = 0.0;  // server calls only; 0 = none
+  ProgressMode progress = ProgressMode::kAuto;
 };
 
 struct MeshCommand {
@@ -27,7 +36,13 @@ struct RecognizeCommand {
   std::string output;  // the DRM JSON
 };
 
+struct HealthCommand {
+  std::string service;  // "" = the whole server
+};
+
 int RunMesh(const MeshCommand& command, const CommonOptions& common);
 int RunRecognize(const RecognizeCommand& command, const CommonOptions& common);
+// grpc.health.v1 check of common.server: prints the status; 0 when SERVING.
+int RunHealth(const HealthCommand& command, const CommonOptions& common);
 
 }  // namespace hexmesh::cli

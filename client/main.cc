@@ -1,10 +1,14 @@
 // hexmesh: the command-line client. `hexmesh mesh` meshes a model file and writes
 // .msh / .vtu / .inp files and a quality report; `hexmesh recognize` writes the divided
-// rectangular model for editing. See README.md and `hexmesh --help`.
+// rectangular model for editing; `hexmesh health` asks a server how it is. Meshing runs in
+// the process (--local) or on a hexmesh-server (--server HOST:PORT, or $HEXMESH_SERVER when
+// neither is given). See README.md and `hexmesh --help`.
 #include <csignal>
+#include <cstdlib>
 
 #include <atomic>
 #include <iostream>
+#include <map>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -28,10 +32,6 @@ void InstallSignalHandlers() {
   std::signal(SIGTERM, OnSignal);
 }
 
-constexpr const char* kServerNotYet =
-    "--server is not available yet: the gRPC mesh server comes with the next release; "
-    "meshing runs locally (--local, the default)";
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -46,14 +46,24 @@ int main(int argc, char** argv) {
 
   CommonOptions common;
   common.cancel = &g_cancel;
-  bool server = false;
   bool local = false;
+  const std::map<std::string, ProgressMode> progress_modes = {
+      {"auto", ProgressMode::kAuto}, {"json", ProgressMode::kJson}, {"none", ProgressMode::kNone}};
 
+  auto add_remote = [&](CLI::App* sub) {
+    sub->add_option("--server", common.server,
+                    "Mesh on this hexmesh-server (HOST:PORT); default $HEXMESH_SERVER when set and --local not given");
+    sub->add_option("--deadline", common.deadline_seconds, "Give up a server call after SECONDS (exit 68)")
+        ->check(CLI::PositiveNumber);
+  };
   auto add_common = [&](CLI::App* sub) {
-    sub->add_flag("--local", local, "Mesh in this process (the default; a server comes later)");
-    sub->add_flag("--server", server, "Not available yet")->group("");  // hidden: rejected below
+    sub->add_flag("--local", local, "Mesh in this process (the default without --server and $HEXMESH_SERVER)");
+    add_remote(sub);
     sub->add_flag("-q,--quiet", common.quiet, "No progress or log lines on stderr");
     sub->add_flag("-v,--verbose", common.verbose, "Log lines on stderr (-vv: debug too)");
+    sub->add_option("--progress", common.progress,
+                    "Progress on stderr: auto (a line when stderr is a terminal), json (one JSON event per line), none")
+        ->transform(CLI::CheckedTransformer(progress_modes, CLI::ignore_case));
     sub->footer(std::string("\n") + kExitCodesHelp);
   };
 
@@ -77,6 +87,13 @@ int main(int argc, char** argv) {
   recognize_cmd->add_option("-o,--output", recognize.output, "DRM file to write (DividedModel JSON)")->required();
   add_common(recognize_cmd);
 
+  HealthCommand health;
+  CLI::App* health_cmd = app.add_subcommand(
+      "health", "Ask a hexmesh-server (grpc.health.v1) whether it is serving: exit 0 SERVING, 78 NOT_SERVING");
+  add_remote(health_cmd);
+  health_cmd->add_option("--service", health.service, "Service to ask about (default: the whole server)");
+  health_cmd->footer(std::string("\n") + kExitCodesHelp);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -91,13 +108,23 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
-  if (server) {
-    std::cerr << "hexmesh: error: " << kServerNotYet << std::endl;
+  // The backend: --local, --server, else $HEXMESH_SERVER, else local.
+  if (local && !common.server.empty()) {
+    std::cerr << "hexmesh: error: --local and --server exclude each other" << std::endl;
+    return kExitUsage;
+  }
+  if (!local && common.server.empty()) {
+    const char* env = std::getenv("HEXMESH_SERVER");
+    if (env != nullptr) common.server = env;
+  }
+  if (*health_cmd && common.server.empty()) {
+    std::cerr << "hexmesh: error: health needs a server: --server HOST:PORT or $HEXMESH_SERVER" << std::endl;
     return kExitUsage;
   }
 
   InstallSignalHandlers();
   if (*mesh_cmd) return RunMesh(mesh, common);
   if (*recognize_cmd) return RunRecognize(recognize, common);
+  if (*health_cmd) return RunHealth(health, common);
   return kExitUsage;  // unreachable: require_subcommand(1)
 }

@@ -80,7 +80,7 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std:
 }
 
 void PrintDrmSummary(std::ostream& out, const std::string& name, const Recognition& recognition,
-                     const std::string& written) {
+                     const std::string& written, bool figures_known) {
   static constexpr const char* kAxisNames[3] = {"x", "y", "z"};
   const DividedModel& drm = recognition.drm;
   out << "divided model: " << (name.empty() ? std::string("(unnamed)") : name) << "\n";
@@ -102,7 +102,11 @@ void PrintDrmSummary(std::ostream& out, const std::string& name, const Recogniti
   }
   out << "  blocks           " << blocks << "\n";
   out << "  base cells       " << cells << "\n";
-  out << "  merged planes    " << recognition.merged_planes << "\n";
+  if (figures_known) {
+    out << "  merged planes    " << recognition.merged_planes << "\n";
+  } else {
+    out << "  merged planes    (not reported by the server; `hexmesh mesh` lists lost volume)\n";
+  }
   if (!recognition.lost.empty()) {
     out << "warnings\n";
     for (const LostVolume& l : recognition.lost) PrintLost(out, l.body, l.exact_volume, l.drm_volume);

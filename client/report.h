@@ -16,7 +16,9 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& report,
                        const std::vector<std::string>& written);
 
 // The summary of `hexmesh recognize`: planes and divisions per axis, blocks, lost volume.
+// figures_known false (a DRM from MeshService.Recognize, which returns the DRM alone): the
+// merged-plane count and lost volumes are not known and not printed as figures.
 void PrintDrmSummary(std::ostream& out, const std::string& name, const Recognition& recognition,
-                     const std::string& written);
+                     const std::string& written, bool figures_known = true);
 
 }  // namespace hexmesh::cli

@@ -12,35 +12,16 @@
 #include "core/pipeline.h"
 #include "server/logging.h"
 #include "server/metrics.h"
+#include "server/staged_pipeline.h"
 #include "server/worker_pool.h"
 #include "stream/mesh_stream.h"
+#include "stream/status_name.h"
 
 namespace hexmesh::server {
 
 using Clock = std::chrono::steady_clock;
 
-const char* StatusCodeName(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::OK: return "OK";
-    case grpc::StatusCode::CANCELLED: return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED: return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL: return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
-  }
-}
+const char* StatusCodeName(grpc::StatusCode code) { return stream::StatusCodeName(code); }
 
 // ---------------------------------------------------------------------------------------
 // What every call has: identity for the log line, the cancel flag, the final status.
@@ -127,8 +108,7 @@ grpc::Status CancelledStatus() { return grpc::Status(grpc::StatusCode::CANCELLED
 
 class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>, public CallBase {
  public:
-  // Chunks waiting behind the one being written: the stream's whole buffer.
-  static constexpr std::size_t kSendDepth = 2;
+  // Progress events waiting behind the one being written (coalesced: at most one).
   static constexpr auto kQuiet = std::chrono::milliseconds(500);
 
   GenerateCall(MeshServiceImpl* service, grpc::CallbackServerContext* context, const v1::MeshRequest* request)
@@ -137,7 +117,8 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
   // Ends the call at once (not taken): no write has been started.
   void Reject(grpc::Status status) { Close(std::move(status)); }
 
-  // On a worker.
+  // On a worker: mesh, then stream the mesh (chunks made one at a time as the previous one
+  // is written, on gRPC's completion threads) while this thread measures the quality.
   void Run() {
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -161,25 +142,36 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
       SendProgress(stage, fraction, message);
     };
 
-    v1::QualityReport report;
+    grpc::Status outcome = grpc::Status::OK;
     {
-      auto result = GenerateMesh(*model, options, ctx);
-      if (!result) return Close(convert::ToGrpcStatus(result.error()));
-      const HexMesh& mesh = result->mesh;
-      hexes_ = mesh.hex_count();
-      report = convert::QualityToProto(*result, model->name);
-      stream::MeshChunker chunker(mesh, *chunk_bytes);
-      v1::GenerateResponse message;
-      while (chunker.Next(&message)) {
-        if (!Send(std::move(message))) return Close(CancelledStatus());
-        message = v1::GenerateResponse();
+      auto built = BuildStages(*model, options, ctx, [this](std::uint64_t planned) {
+        std::lock_guard<std::mutex> lock(mu_);
+        planned_hexes_ = planned;
+      });
+      if (!built) return Close(convert::ToGrpcStatus(built.error()));
+      hexes_ = built->mesh.hex_count();
+      {
+        std::unique_lock<std::mutex> lock(mu_);
+        streaming_ = true;  // no progress events from here on
+        chunker_.emplace(built->mesh, *chunk_bytes);
+        Pump(lock);
       }
-      Log(Level::kDebug, "mesh streamed", {{"peer", peer_}, {"messages", chunker.messages()}});
-    }  // the mesh is freed here, before the last message
-    v1::GenerateResponse last;
-    *last.mutable_quality() = std::move(report);
-    if (!Send(std::move(last))) return Close(CancelledStatus());
-    Close(grpc::Status::OK);
+      RunContext quiet;  // the quality stage's events would come after the header
+      quiet.cancel = &cancel_;
+      v1::QualityReport report = convert::QualityToProto(MeasureStages(*model, *built, quiet), model->name,
+                                                         built->recognition.lost, built->refinement);
+      std::unique_lock<std::mutex> lock(mu_);
+      quality_ = std::move(report);
+      quality_ready_ = true;
+      // The chunker reads the mesh: wait until it is done, or the call broke and no chunk is
+      // being made, before the mesh is freed.
+      wake_.wait(lock, [this] { return chunks_done_ || (broken_ && !writing_); });
+      if (broken_) outcome = CancelledStatus();
+      chunker_.reset();
+      if (!broken_) Pump(lock);  // the quality report, when the last chunk is out
+    }  // the mesh is freed here, before the stream ends
+    Log(Level::kDebug, "mesh streamed", {{"peer", peer_}, {"chunks", chunks_sent_}});
+    Close(std::move(outcome));
   }
 
   void Cancel() override {
@@ -198,7 +190,7 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
     } else {
       QueueProgressLocked(stage_, fraction_, message_.empty() ? "working" : message_, now);
     }
-    StartNextAndUnlock(lock);
+    Pump(lock);
   }
 
   // gRPC reactions.
@@ -210,7 +202,7 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
       queue_.clear();
     }
     wake_.notify_all();
-    StartNextAndUnlock(lock);
+    Pump(lock);
   }
 
   void OnCancel() override {
@@ -232,7 +224,7 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
     message_ = std::string(message);
     if (closed_ || broken_ || streaming_) return;
     QueueProgressLocked(stage_, fraction_, message_, Clock::now());
-    StartNextAndUnlock(lock);
+    Pump(lock);
   }
 
   void QueueProgressLocked(const std::string& stage, double fraction, const std::string& message,
@@ -242,67 +234,90 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
     p->set_stage(stage);
     p->set_fraction(fraction);
     p->set_message(message);
-    p->set_hexes_so_far(hexes_);
-    if (!queue_.empty() && queue_.back().has_progress())
+    p->set_hexes_so_far(planned_hexes_);
+    if (!queue_.empty())
       queue_.back() = std::move(event);
     else
       queue_.push_back(std::move(event));
     last_progress_ = now;
   }
 
-  // A chunk or the report (worker thread): waits while kSendDepth messages wait; false
-  // when the client is gone or the server cancelled the call.
-  bool Send(v1::GenerateResponse message) {
-    std::unique_lock<std::mutex> lock(mu_);
-    streaming_ = true;
-    wake_.wait(lock, [this] { return broken_ || queue_.size() < kSendDepth; });
-    if (broken_) return false;
-    queue_.push_back(std::move(message));
-    StartNextAndUnlock(lock);
-    return true;
-  }
-
-  // After the last message (or instead of any): the status goes out once the writes are done.
-  // The call may be deleted as soon as Finish has been called: nothing touches it after.
+  // No more messages: the status goes out once the write in flight is done. The call may be
+  // deleted as soon as Finish has been called: nothing touches it after.
   void Close(grpc::Status status) {
     std::unique_lock<std::mutex> lock(mu_);
     closed_ = true;
     status_ = std::move(status);
     if (broken_) queue_.clear();
-    StartNextAndUnlock(lock);
+    Pump(lock);
   }
 
-  // Starts the next write if none is running, or calls Finish when closed and nothing is
-  // left; gRPC is called without the lock held.
-  void StartNextAndUnlock(std::unique_lock<std::mutex>& lock) {
-    if (writing_ || finish_called_) return;
-    if (!queue_.empty() && !broken_) {
-      current_ = std::move(queue_.front());
-      queue_.pop_front();
-      writing_ = true;
-      wake_.notify_all();
-      lock.unlock();
-      StartWrite(&current_);
+  // The one writer: when no write is in flight, starts the next one — a waiting progress
+  // event, else the next chunk, else the quality report once measured — or calls Finish when
+  // closed and nothing is left. One write at a time, so whoever holds writing_ owns current_
+  // and the chunker; gRPC is called without the lock.
+  void Pump(std::unique_lock<std::mutex>& lock) {
+    while (!writing_ && !finish_called_) {
+      if (!broken_ && !queue_.empty()) {
+        current_ = std::move(queue_.front());
+        queue_.pop_front();
+        writing_ = true;
+        lock.unlock();
+        StartWrite(&current_);
+        return;
+      }
+      if (!broken_ && chunker_ && !chunks_done_) {
+        writing_ = true;
+        lock.unlock();
+        const bool more = chunker_->Next(&current_);
+        if (more) {
+          StartWrite(&current_);
+          return;
+        }
+        lock.lock();
+        writing_ = false;
+        chunks_done_ = true;
+        chunks_sent_ = chunker_->messages();
+        wake_.notify_all();
+        continue;
+      }
+      if (!broken_ && chunks_done_ && quality_ready_ && !quality_sent_) {
+        current_.Clear();
+        *current_.mutable_quality() = std::move(quality_);
+        quality_sent_ = true;
+        writing_ = true;
+        lock.unlock();
+        StartWrite(&current_);
+        return;
+      }
+      if (closed_) {
+        finish_called_ = true;
+        grpc::Status status = status_;
+        lock.unlock();
+        Finish(status);
+        return;
+      }
       return;
-    }
-    if (closed_) {
-      finish_called_ = true;
-      grpc::Status status = status_;
-      lock.unlock();
-      Finish(status);
     }
   }
 
   std::mutex mu_;
   std::condition_variable wake_;
-  std::deque<v1::GenerateResponse> queue_;
-  v1::GenerateResponse current_;  // the message being written
-  bool started_ = false;          // a worker took the job
-  bool streaming_ = false;        // the header is out: no more progress events
+  std::deque<v1::GenerateResponse> queue_;  // progress events only (before the header)
+  v1::GenerateResponse current_;            // the message being written
+  std::optional<stream::MeshChunker> chunker_;
+  v1::QualityReport quality_;
+  bool started_ = false;        // a worker took the job
+  bool streaming_ = false;      // the mesh is built: chunks from here on, no progress
+  bool chunks_done_ = false;    // header and every chunk written
+  bool quality_ready_ = false;
+  bool quality_sent_ = false;
   bool writing_ = false;
-  bool broken_ = false;           // the client is gone or the call was cancelled
-  bool closed_ = false;           // no more messages will be sent
+  bool broken_ = false;         // the client is gone or the call was cancelled
+  bool closed_ = false;         // no more messages will be sent
   bool finish_called_ = false;
+  std::size_t chunks_sent_ = 0;
+  std::uint64_t planned_hexes_ = 0;
   std::string stage_ = "queued", message_;
   double fraction_ = 0.0;
   Clock::time_point last_progress_ = Clock::now();

@@ -2,7 +2,8 @@
 # (the server's MeshChunker, the CLI client's MeshAssembler).
 add_library(hexmesh_stream STATIC
   mesh_stream.cc
-  mesh_stream.h)
+  mesh_stream.h
+  status_name.h)
 add_library(hexmesh::stream ALIAS hexmesh_stream)
 target_include_directories(hexmesh_stream PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hexmesh_stream PUBLIC hexmesh::core hexmesh::proto)
