@@ -10,6 +10,11 @@ PACKAGES=(
   libeigen3-dev libspdlog-dev libgtest-dev libcli11-dev prometheus-cpp-dev
   python3-meshio python3-numpy gmsh python3-gmsh python3-grpcio python3-grpc-tools
 )
+# The container test (deploy/test-container.sh): podman with runc, debootstrap for the base
+# image. Left out with HEXMESH_DEPS_NO_DEPLOY=1 (the image's own build stage does that).
+if [[ "${HEXMESH_DEPS_NO_DEPLOY:-0}" != 1 ]]; then
+  PACKAGES+=(podman runc debootstrap)
+fi
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do
