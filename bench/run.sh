@@ -35,7 +35,7 @@ while [ $# -gt 0 ]; do
     --no-hxt) HXT=0; shift ;;
     --keep) KEEP=1; shift ;;
     --out) OUT=${2:?--out needs a file}; shift 2 ;;
-    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) echo "bench/run.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
