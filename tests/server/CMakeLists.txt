@@ -1,0 +1,20 @@
+# Tests of the meshing service: unit tests (stream/, the worker pool, the staged pipeline)
+# and end-to-end tests that start real hexmesh-server processes on free loopback ports and
+# drive them with the `hexmesh` CLI and a Python client (server_test.py, one ctest test per
+# case, label "server").
+add_executable(hexmesh_server_tests server_unit_test.cc)
+target_link_libraries(hexmesh_server_tests PRIVATE hexmesh::server hexmesh::stream hexmesh::convert GTest::gtest_main)
+hexmesh_warnings(hexmesh_server_tests)
+gtest_discover_tests(hexmesh_server_tests TEST_PREFIX "server." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+
+foreach(case IN ITEMS
+    remote_equals_local big_mesh concurrent cancel deadline invalid_argument
+    resource_exhausted sigterm python_client metrics_and_logs cli_usage)
+  add_test(NAME server.e2e.${case}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server_test.py
+            --cli $<TARGET_FILE:hexmesh_cli>
+            --server $<TARGET_FILE:hexmesh_server>
+            --work ${CMAKE_CURRENT_BINARY_DIR}/work/${case}
+            ${case})
+  set_tests_properties(server.e2e.${case} PROPERTIES TIMEOUT 180 LABELS server)
+endforeach()
