@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -284,7 +285,11 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
   std::vector<std::string> written;
   const auto write_start = std::chrono::steady_clock::now();
   if (!command.outputs.empty()) {
-    const std::vector<double> scaled_jacobian = ScaledJacobians(*mesh);
+    // Only the .vtu carries the per-hex scaled Jacobian; skip the pass otherwise.
+    const bool any_vtu = std::any_of(command.outputs.begin(), command.outputs.end(), [](const std::string& p) {
+      return p.size() >= 4 && p.compare(p.size() - 4, 4, ".vtu") == 0;
+    });
+    const std::vector<double> scaled_jacobian = any_vtu ? ScaledJacobians(*mesh) : std::vector<double>{};
     io::WriteOptions write_options;
     write_options.msh = command.binary ? io::MshEncoding::kBinary : io::MshEncoding::kAscii;
     for (const std::string& path : command.outputs) {

@@ -57,6 +57,14 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
   node_keys.reserve(expected_nodes);
 
   const std::uint64_t R = Pow3(plan.fine_exp);
+  std::array<std::uint64_t, 3> extent{};
+  std::array<std::vector<char>, 3> on_drm_plane;  // per base-grid plane: is it a DRM plane?
+  for (int a = 0; a < 3; ++a) {
+    extent[a] = static_cast<std::uint64_t>(grid.n[a]) * R;
+    on_drm_plane[a].assign(grid.n[a] + 1, 0);
+    for (int b = 1; b < grid.n[a]; ++b) on_drm_plane[a][b] = grid.interval_of_cell[a][b] != grid.interval_of_cell[a][b - 1];
+  }
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> boundary_cells;  // hex ranges
   constexpr std::size_t kCacheSize = 4096;
   std::vector<std::uint64_t> cache_key(kCacheSize, detail::FlatKeyMap::kEmpty);
   std::vector<std::uint32_t> cache_id(kCacheSize, 0);
@@ -77,28 +85,48 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
     const std::uint64_t unit = cell / kTemplateGrid;               // template unit in lattice units
     const std::uint64_t ox = i * cell, oy = j * cell, oz = k * cell;
     const int material = grid.MaterialOfBaseCell(static_cast<int>(ox / R), static_cast<int>(oy / R), static_cast<int>(oz / R));
+    // Only hexes of cells that touch the domain box or a DRM plane can own boundary quads.
+    bool touches = false;
+    const std::uint64_t lo[3] = {ox, oy, oz};
+    for (int a = 0; a < 3 && !touches; ++a) {
+      const std::uint64_t c0 = lo[a], c1 = lo[a] + cell;
+      touches = c0 == 0 || c1 == extent[a] || (c0 % R == 0 && on_drm_plane[a][c0 / R]) ||
+                (c1 % R == 0 && on_drm_plane[a][c1 / R]);
+    }
+    if (touches) boundary_cells.push_back({static_cast<std::uint32_t>(mesh.hex_material.size()), 0});
     const TemplateMesh& t = TemplateIndexedMesh(mask);
     std::uint32_t ids[64];
-    for (std::size_t n = 0; n < t.nodes.size(); ++n) {
+    std::uint64_t keys[64];
+    bool hit[64];
+    const std::size_t count = t.nodes.size();
+    for (std::size_t n = 0; n < count; ++n) {
       const auto& c = t.nodes[n];
-      const std::uint64_t key = plan.node_packing.Pack(ox + c[0] * unit, oy + c[1] * unit, oz + c[2] * unit);
+      keys[n] = plan.node_packing.Pack(ox + c[0] * unit, oy + c[1] * unit, oz + c[2] * unit);
       // Neighbouring leaves in depth-first order share most nodes: a small direct-mapped
-      // cache in front of the big table saves most of its cache misses.
-      const std::size_t slot = detail::MixKey(key) & (kCacheSize - 1);
-      if (cache_key[slot] == key) {
+      // cache in front of the big table answers those; the rest are prefetched so that their
+      // cache misses overlap.
+      const std::size_t slot = detail::MixKey(keys[n]) & (kCacheSize - 1);
+      hit[n] = cache_key[slot] == keys[n];
+      if (hit[n]) {
         ids[n] = cache_id[slot];
-        continue;
+      } else {
+        node_of_key.Prefetch(keys[n]);
       }
+    }
+    for (std::size_t n = 0; n < count; ++n) {
+      if (hit[n]) continue;
       bool inserted = false;
-      ids[n] = node_of_key.FindOrInsert(key, static_cast<std::uint32_t>(node_keys.size()), &inserted);
-      if (inserted) node_keys.push_back(key);
-      cache_key[slot] = key;
+      ids[n] = node_of_key.FindOrInsert(keys[n], static_cast<std::uint32_t>(node_keys.size()), &inserted);
+      if (inserted) node_keys.push_back(keys[n]);
+      const std::size_t slot = detail::MixKey(keys[n]) & (kCacheSize - 1);
+      cache_key[slot] = keys[n];
       cache_id[slot] = ids[n];
     }
     for (const auto& h : t.hexes) {
       for (int c = 0; c < 8; ++c) mesh.hexes.push_back(ids[h[c]]);
       mesh.hex_material.push_back(material);
     }
+    if (touches) boundary_cells.back().second = static_cast<std::uint32_t>(mesh.hex_material.size());
   });
   if (cancelled) return Cancelled("cancelled while making hexes");
   if (mesh.hex_material.size() != total)
@@ -124,49 +152,43 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
   // coordinate. Domain sides are at 0 and the extent; material interfaces lie on DRM planes,
   // whose faces are paired by their sorted node ids.
   ctx.report("build", 0.95, "tagging boundary quads");
-  std::array<std::uint64_t, 3> extent{};
-  std::array<std::vector<char>, 3> on_drm_plane;  // per base-grid plane: is it a DRM plane?
-  for (int a = 0; a < 3; ++a) {
-    extent[a] = static_cast<std::uint64_t>(grid.n[a]) * R;
-    on_drm_plane[a].assign(grid.n[a] + 1, 0);
-    for (int b = 1; b < grid.n[a]; ++b) on_drm_plane[a][b] = grid.interval_of_cell[a][b] != grid.interval_of_cell[a][b - 1];
-  }
   std::vector<std::uint32_t> side_quads[6];
   std::unordered_map<std::array<std::uint32_t, 4>, FaceSide, FaceKeyHash> pending;
   std::map<std::pair<int, int>, std::vector<std::uint32_t>> interface_quads;
-  const std::size_t hex_total = mesh.hex_material.size();
-  for (std::size_t h = 0; h < hex_total; ++h) {
-    const std::uint32_t* hv = &mesh.hexes[8 * h];
-    for (int f = 0; f < 6; ++f) {
-      const auto& fc = hex::kFaceCorners[f];
-      std::array<std::uint64_t, 3> c0 = plan.node_packing.Unpack(node_keys[hv[fc[0]]]);
-      int axis = -1;
-      for (int a = 0; a < 3 && axis < 0; ++a) {
-        bool flat = true;
-        for (int q = 1; q < 4 && flat; ++q) flat = plan.node_packing.Unpack(node_keys[hv[fc[q]]])[a] == c0[a];
-        if (flat) axis = a;
+  for (const auto& [first, last] : boundary_cells) {
+    for (std::size_t h = first; h < last; ++h) {
+      const std::uint32_t* hv = &mesh.hexes[8 * h];
+      for (int f = 0; f < 6; ++f) {
+        const auto& fc = hex::kFaceCorners[f];
+        std::array<std::uint64_t, 3> c0 = plan.node_packing.Unpack(node_keys[hv[fc[0]]]);
+        int axis = -1;
+        for (int a = 0; a < 3 && axis < 0; ++a) {
+          bool flat = true;
+          for (int q = 1; q < 4 && flat; ++q) flat = plan.node_packing.Unpack(node_keys[hv[fc[q]]])[a] == c0[a];
+          if (flat) axis = a;
+        }
+        if (axis < 0) continue;
+        const std::uint64_t coord = c0[axis];
+        if (coord == 0 || coord == extent[axis]) {
+          auto& out = side_quads[2 * axis + (coord == 0 ? 0 : 1)];
+          for (int q = 0; q < 4; ++q) out.push_back(hv[fc[q]]);
+          continue;
+        }
+        if (coord % R != 0 || !on_drm_plane[axis][coord / R]) continue;
+        std::array<std::uint32_t, 4> key = {hv[fc[0]], hv[fc[1]], hv[fc[2]], hv[fc[3]]};
+        std::sort(key.begin(), key.end());
+        const FaceSide here{static_cast<std::uint32_t>(h), f, mesh.hex_material[h]};
+        auto [it, fresh] = pending.emplace(key, here);
+        if (fresh) continue;
+        const FaceSide other = it->second;
+        pending.erase(it);
+        if (other.material == here.material) continue;
+        const FaceSide& low = other.material < here.material ? other : here;
+        const int hi_mat = std::max(other.material, here.material);
+        auto& out = interface_quads[{low.material, hi_mat}];
+        const auto& lfc = hex::kFaceCorners[low.face];
+        for (int q = 0; q < 4; ++q) out.push_back(mesh.hexes[8 * low.hex + lfc[q]]);
       }
-      if (axis < 0) continue;
-      const std::uint64_t coord = c0[axis];
-      if (coord == 0 || coord == extent[axis]) {
-        auto& out = side_quads[2 * axis + (coord == 0 ? 0 : 1)];
-        for (int q = 0; q < 4; ++q) out.push_back(hv[fc[q]]);
-        continue;
-      }
-      if (coord % R != 0 || !on_drm_plane[axis][coord / R]) continue;
-      std::array<std::uint32_t, 4> key = {hv[fc[0]], hv[fc[1]], hv[fc[2]], hv[fc[3]]};
-      std::sort(key.begin(), key.end());
-      const FaceSide here{static_cast<std::uint32_t>(h), f, mesh.hex_material[h]};
-      auto [it, fresh] = pending.emplace(key, here);
-      if (fresh) continue;
-      const FaceSide other = it->second;
-      pending.erase(it);
-      if (other.material == here.material) continue;
-      const FaceSide& low = other.material < here.material ? other : here;
-      const int hi_mat = std::max(other.material, here.material);
-      auto& out = interface_quads[{low.material, hi_mat}];
-      const auto& lfc = hex::kFaceCorners[low.face];
-      for (int q = 0; q < 4; ++q) out.push_back(mesh.hexes[8 * low.hex + lfc[q]]);
     }
   }
   if (!pending.empty())

@@ -49,6 +49,10 @@ class FlatKeyMap {
     }
   }
 
+  // Hints the CPU to fetch key's home slot: issuing several before the lookups lets their
+  // cache misses overlap.
+  void Prefetch(std::uint64_t key) const { __builtin_prefetch(&slots_[MixKey(key) & mask_]); }
+
   // Returns true and sets *value when key is present.
   bool Find(std::uint64_t key, std::uint32_t* value) const {
     std::size_t i = MixKey(key) & mask_;
