@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <iostream>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include "client/exit_codes.h"
@@ -146,6 +148,56 @@ RemoteOptions Remote(const CommonOptions& common) {
   return options;
 }
 
+std::string Seconds(double s) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g s", s);
+  return buffer;
+}
+
+// --deadline for a local run: a cancel flag raised by Ctrl-C (common.cancel) or when the
+// deadline passes, for as long as it lives.
+class LocalDeadline {
+ public:
+  explicit LocalDeadline(const CommonOptions& common) : common_(common) {
+    if (common.deadline_seconds <= 0.0) return;
+    const auto end = std::chrono::steady_clock::now() +
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(common.deadline_seconds));
+    thread_ = std::thread([this, end] {
+      std::unique_lock<std::mutex> lock(mutex_);
+      while (!done_) {
+        if (Interrupted(common_)) flag_.store(true);
+        if (std::chrono::steady_clock::now() >= end) {
+          expired_.store(true);
+          flag_.store(true);
+          return;
+        }
+        wake_.wait_for(lock, std::chrono::milliseconds(10));
+      }
+    });
+  }
+  ~LocalDeadline() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  const std::atomic<bool>* flag() const { return thread_.joinable() ? &flag_ : common_.cancel; }
+  bool expired() const { return expired_.load(); }
+
+ private:
+  const CommonOptions& common_;
+  std::atomic<bool> flag_{false};
+  std::atomic<bool> expired_{false};
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
 // A failed server call: 130 when Ctrl-C cancelled it, else 64 + its status code.
 int FailCall(const grpc::Status& status, const CommonOptions& common, const std::string& context) {
   if (Interrupted(common) && status.error_code() == grpc::StatusCode::CANCELLED) {
@@ -260,9 +312,15 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
   const HexMesh* mesh = nullptr;
   v1::QualityReport report;
   if (!remote) {
-    const RunContext ctx = MakeContext(common, &progress);
+    LocalDeadline deadline(common);
+    RunContext ctx = MakeContext(common, &progress);
+    ctx.cancel = deadline.flag();
     auto result = GenerateMesh(loaded->model, options, ctx);
     progress.Clear();
+    if (!result && deadline.expired()) {
+      return Fail(kExitCallBase + static_cast<int>(grpc::StatusCode::DEADLINE_EXCEEDED),
+                  "DEADLINE_EXCEEDED: meshing took longer than --deadline " + Seconds(common.deadline_seconds));
+    }
     if (!result) {
       const std::string context = result.error().code == ErrorCode::kInvalidArgument ? input_context : std::string();
       return FailWith(result.error(), context);

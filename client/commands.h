@@ -19,7 +19,7 @@ struct CommonOptions {
   int verbose = 0;      // 1: info log lines on stderr, 2: debug too
   const std::atomic<bool>* cancel = nullptr;  // raised by SIGINT / SIGTERM
   std::string server;   // host:port of a hexmesh-server; "" = mesh in this process
-  double deadline_seconds = 0.0;  // server calls only; 0 = none
+  double deadline_seconds = 0.0;  // a server call's deadline, or a local run's; 0 = none
   ProgressMode progress = ProgressMode::kAuto;
 };
 

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   auto add_remote = [&](CLI::App* sub) {
     sub->add_option("--server", common.server,
                     "Mesh on this hexmesh-server (HOST:PORT); default $HEXMESH_SERVER when set and --local not given");
-    sub->add_option("--deadline", common.deadline_seconds, "Give up a server call after SECONDS (exit 68)")
+    sub->add_option("--deadline", common.deadline_seconds, "Give up after SECONDS, on a server or locally (exit 68)")
         ->check(CLI::PositiveNumber);
   };
   auto add_common = [&](CLI::App* sub) {

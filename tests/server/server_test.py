@@ -424,7 +424,8 @@ def case_cancel(c):
 
 
 def case_deadline(c):
-    """--deadline shorter than the work: DEADLINE_EXCEEDED (exit 68), promptly."""
+    """--deadline shorter than the work: DEADLINE_EXCEEDED (exit 68), promptly, on a server
+    and locally."""
     s = c.start_server()
     lp = c.write_json("long.json", LONG)
     r = c.run(["mesh", lp, "--server", s.addr, "--deadline", "0.5", "-o", c.path("long.msh"), "-q"])
@@ -440,6 +441,9 @@ def case_deadline(c):
     sp = c.write_json("small.json", SMALL)
     r = c.run(["mesh", sp, "--server", s.addr, "--deadline", "60", "-q"])
     c.check(r.returncode == 0, f"a call with a long deadline: exit {r.returncode}")
+    r = c.run(["mesh", lp, "--local", "--deadline", "0.5", "-o", c.path("long.local.msh"), "-q"])
+    c.check(r.returncode == CALL + DEADLINE_EXCEEDED and r.seconds < 2.5,
+            f"--local --deadline 0.5: exit {r.returncode} after {r.seconds:.2f} s")
     c.check(s.stop() == 0, "server exit code")
 
 
