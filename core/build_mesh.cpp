@@ -134,6 +134,9 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& planned, 
                     std::to_string(mesh.hex_material.size()) + " were made");
 
   const auto t_hexes = std::chrono::steady_clock::now();
+  node_of_key = detail::FlatKeyMap();  // not needed any more: free it before the positions
+  cache_key = {};
+  cache_id = {};
   // Positions: lattice coordinate -> base cell and offset -> the base grid's planes.
   ctx.report("build", 0.9, "placing nodes");
   mesh.xyz.resize(node_keys.size() * 3);

@@ -30,4 +30,19 @@ int ParallelChunks(std::size_t n, F&& f) {
   return chunks;
 }
 
+// f(task) for task in [0, tasks), spread over up to `workers` threads, each taking the tasks
+// task = worker, worker + workers, ... in order.
+template <class F>
+void ParallelTasks(std::size_t tasks, int workers, F&& f) {
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t n = std::min<std::size_t>({tasks, static_cast<std::size_t>(std::max(workers, 1)), hw});
+  auto run = [&](std::size_t w) {
+    for (std::size_t t = w; t < tasks; t += n) f(t);
+  };
+  std::vector<std::thread> threads;
+  for (std::size_t w = 1; w < n; ++w) threads.emplace_back(run, w);
+  run(0);
+  for (auto& t : threads) t.join();
+}
+
 }  // namespace hexmesh::detail

@@ -99,8 +99,8 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
   }
   for (int m : mesh.hex_material)
     if (slot.emplace(m, q.materials.size()).second) q.materials.push_back({m, "material " + std::to_string(m), 0, 0.0});
-  std::vector<std::size_t> slot_of(mesh.hex_material.size());
-  for (std::size_t h = 0; h < nh; ++h) slot_of[h] = slot[mesh.hex_material[h]];
+  std::vector<std::uint32_t> slot_of(mesh.hex_material.size());
+  for (std::size_t h = 0; h < nh; ++h) slot_of[h] = static_cast<std::uint32_t>(slot[mesh.hex_material[h]]);
   struct Partial {
     double sj_min = 1.0, sj_sum = 0.0, g_sum = 0.0;
     std::array<std::uint64_t, 20> histogram{};
@@ -170,47 +170,47 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
   std::sort(q.materials.begin(), q.materials.end(),
             [](const MaterialStats& a, const MaterialStats& b) { return a.material < b.material; });
 
-  // eps_t: node degrees in the edge graph, from a node -> hex incidence (CSR) so that each
-  // node's neighbours are collected, sorted and counted without a global edge table.
-  std::vector<std::uint32_t> offset(nn + 1, 0);
-  for (std::uint32_t v : mesh.hexes) ++offset[v + 1];
-  for (std::size_t n = 0; n < nn; ++n) offset[n + 1] += offset[n];
-  std::vector<std::uint32_t> incident(mesh.hexes.size());
-  {
+  // eps_t: node degrees in the edge graph, from a node -> hex-corner incidence (CSR) so that
+  // each node's neighbours are collected, sorted and counted without a global edge table.
+  // The nodes are taken in a few bands, each with its own small CSR, to bound the memory.
+  constexpr std::size_t kBands = 8;
+  std::array<double, kBands> dev_part{};
+  std::array<std::uint64_t, kBands> inner_part{};
+  detail::ParallelTasks(kBands, nn >= 65536 ? 4 : 1, [&](std::size_t band) {
+    const std::size_t n0 = nn * band / kBands, n1 = nn * (band + 1) / kBands;
+    std::vector<std::uint32_t> offset(n1 - n0 + 1, 0);
+    for (std::uint32_t v : mesh.hexes)
+      if (v >= n0 && v < n1) ++offset[v - n0 + 1];
+    for (std::size_t n = 0; n + 1 < offset.size(); ++n) offset[n + 1] += offset[n];
+    std::vector<std::uint32_t> incident(offset.back());
     std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
-    for (std::size_t h = 0; h < nh; ++h)
-      for (int c = 0; c < 8; ++c) {
-        const std::uint32_t v = mesh.hexes[8 * h + c];
-        incident[fill[v]++] = static_cast<std::uint32_t>(8 * h + c);  // hex slot
-      }
-  }
-  std::array<double, 4> dev_part{};
-  std::array<std::uint64_t, 4> inner_part{};
-  const int node_chunks = detail::ParallelChunks(nn, [&](int chunk, std::size_t begin, std::size_t end) {
+    for (std::size_t slot = 0; slot < mesh.hexes.size(); ++slot) {
+      const std::uint32_t v = mesh.hexes[slot];
+      if (v >= n0 && v < n1) incident[fill[v - n0]++] = static_cast<std::uint32_t>(slot);  // 8 h + corner
+    }
     std::vector<std::uint32_t> nbr;
-    for (std::size_t n = begin; n < end; ++n) {
+    for (std::size_t n = n0; n < n1; ++n) {
       const Eigen::Vector3d x = mesh.node(n);
       bool on_box = false;
       for (int a = 0; a < 3; ++a) on_box = on_box || x[a] == domain_min[a] || x[a] == domain_max[a];
       if (on_box) continue;
       nbr.clear();
-      for (std::uint32_t s = offset[n]; s < offset[n + 1]; ++s) {
-        const std::uint32_t slot_id = incident[s];
-        const std::size_t h = slot_id / 8;
-        const int c = static_cast<int>(slot_id % 8);
+      for (std::uint32_t s = offset[n - n0]; s < offset[n - n0 + 1]; ++s) {
+        const std::size_t h = incident[s] / 8;
+        const int c = static_cast<int>(incident[s] % 8);
         for (int k = 0; k < 3; ++k) nbr.push_back(mesh.hexes[8 * h + hex::kCornerFrame[c][k]]);
       }
       std::sort(nbr.begin(), nbr.end());
       const auto degree = std::unique(nbr.begin(), nbr.end()) - nbr.begin();
-      dev_part[chunk] += std::abs(static_cast<double>(degree) - 6.0);
-      ++inner_part[chunk];
+      dev_part[band] += std::abs(static_cast<double>(degree) - 6.0);
+      ++inner_part[band];
     }
   });
   double dev_sum = 0;
   std::uint64_t inner = 0;
-  for (int c = 0; c < node_chunks; ++c) {
-    dev_sum += dev_part[c];
-    inner += inner_part[c];
+  for (std::size_t band = 0; band < kBands; ++band) {
+    dev_sum += dev_part[band];
+    inner += inner_part[band];
   }
   q.inner_nodes = inner;
   q.eps_t = inner ? dev_sum / static_cast<double>(inner) : 0.0;
