@@ -45,7 +45,8 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   if (ctx.cancelled()) return Cancelled("cancelled before measuring quality");
   ctx.report("quality", 0.0, "measuring");
   MeshResult out;
-  out.quality = MeasureQuality(mesh.value(), model.domain.box.min, model.domain.box.max);
+  out.quality = MeasureQuality(mesh.value(), model.domain.box.min, model.domain.box.max, &ctx);
+  if (ctx.cancelled()) return Cancelled("cancelled while measuring quality");
   clock.Lap("quality");
   ctx.report("quality", 1.0, "done");
   out.recognition = std::move(recognition);

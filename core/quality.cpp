@@ -83,7 +83,8 @@ std::vector<double> ScaledJacobians(const HexMesh& mesh) {
 }
 
 QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_min,
-                             const Eigen::Vector3d& domain_max) {
+                             const Eigen::Vector3d& domain_max, const RunContext* ctx) {
+  auto cancelled = [ctx](std::size_t i) { return (i & 0xffff) == 0 && ctx != nullptr && ctx->cancelled(); };
   QualityReport q;
   const std::size_t nn = mesh.node_count(), nh = mesh.hex_count();
   q.nodes = nn;
@@ -116,6 +117,7 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
   const int chunks = detail::ParallelChunks(nh, [&](int chunk, std::size_t begin, std::size_t end) {
     Partial& part = parts[chunk];
     for (std::size_t h = begin; h < end; ++h) {
+      if (cancelled(h - begin)) return;
       const auto p = Corners(mesh, h);
       double s, g, v;
       const Eigen::Vector3d d = p[6] - p[0];
@@ -190,6 +192,7 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
     }
     std::vector<std::uint32_t> nbr;
     for (std::size_t n = n0; n < n1; ++n) {
+      if (cancelled(n - n0)) return;
       const Eigen::Vector3d x = mesh.node(n);
       bool on_box = false;
       for (int a = 0; a < 3; ++a) on_box = on_box || x[a] == domain_min[a] || x[a] == domain_max[a];

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "core/hex_mesh.h"
+#include "core/run_context.h"
 
 namespace hexmesh {
 
@@ -65,7 +66,9 @@ std::vector<double> ScaledJacobians(const HexMesh& mesh);
 
 // All figures but stage_seconds and warnings. `domain_min`/`domain_max` bound the domain box:
 // a node is inner when it is not on that box (exact comparison: nodes lie on the lattice).
+// With `ctx`, its cancel flag is polled every 64Ki hexes or nodes; once raised the report is
+// left incomplete and the caller is expected to check ctx->cancelled().
 QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_min,
-                             const Eigen::Vector3d& domain_max);
+                             const Eigen::Vector3d& domain_max, const RunContext* ctx = nullptr);
 
 }  // namespace hexmesh

@@ -48,7 +48,7 @@ Result<BuiltStages> BuildStages(const Model& model, const GenerateOptions& optio
 QualityReport MeasureStages(const Model& model, const BuiltStages& built, const RunContext& ctx) {
   auto last = std::chrono::steady_clock::now();
   ctx.report("quality", 0.0, "measuring");
-  QualityReport quality = MeasureQuality(built.mesh, model.domain.box.min, model.domain.box.max);
+  QualityReport quality = MeasureQuality(built.mesh, model.domain.box.min, model.domain.box.max, &ctx);
   quality.stage_seconds = built.stage_seconds;
   quality.stage_seconds.emplace_back("quality", SecondsSince(&last));
   ctx.report("quality", 1.0, "done");

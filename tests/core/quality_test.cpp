@@ -96,3 +96,18 @@ TEST(Quality, EpsTCountsIrregularInnerNodes) {
 
 }  // namespace
 }  // namespace hexmesh
+
+namespace hexmesh {
+namespace {
+
+TEST(Quality, CancelFlagStopsTheMeasurement) {
+  std::atomic<bool> cancel{true};
+  RunContext ctx;
+  ctx.cancel = &cancel;
+  const QualityReport q = MeasureQuality(Grid2(), {0, 0, 0}, {2, 2, 2}, &ctx);
+  EXPECT_EQ(q.materials[0].hexes + q.materials[1].hexes, 0u);  // stopped before the first hex
+  EXPECT_EQ(q.inner_nodes, 0u);
+}
+
+}  // namespace
+}  // namespace hexmesh
