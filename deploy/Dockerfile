@@ -18,6 +18,8 @@ ARG BASE=docker.io/library/debian:bookworm-slim
 
 ############################################################################## build stage
 FROM ${BASE} AS build
+# On every layer of both stages, so that deploy/test-container.sh prunes only its own.
+LABEL org.hexmesh.image=build
 ARG JOBS=
 ARG CTEST_ARGS="-LE container|k8s"
 # 1: build the image even though there is no hexmesh-server yet (development only)
@@ -48,13 +50,15 @@ RUN deploy/collect-runtime.sh build /out
 
 ############################################################################ runtime stage
 FROM ${BASE} AS runtime
+LABEL org.hexmesh.image=runtime
 ENV DEBIAN_FRONTEND=noninteractive
 COPY --from=build /out/runtime-packages.txt /usr/share/doc/hexmesh/runtime-packages.txt
 RUN set -eux; \
     apt-get update -qq; \
     xargs apt-get install -y -qq --no-install-recommends tini \
       < /usr/share/doc/hexmesh/runtime-packages.txt; \
-    rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb; \
+    apt-get clean; \
+    rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log; \
     groupadd --system --gid 10001 hexmesh; \
     useradd --system --uid 10001 --gid 10001 --home-dir /nonexistent --no-create-home \
             --shell /usr/sbin/nologin hexmesh

@@ -156,24 +156,40 @@ EOF
 fi
 
 # ---------------------------------------------------------------- 2. the image
+# The build stage is tagged too (IMAGE-build), so that pruning the previous builds' layers
+# keeps the current ones: a second run with unchanged sources is all cache hits.
 step=build
-old_id=$("${podman[@]}" image inspect --format '{{.Id}}' "$image" 2>/dev/null || true)
-# The build stage runs the unit tests; not the CLI's end-to-end ones (label cli: minutes, and
-# make test runs them on the host anyway).
-build_args=(--build-arg "CTEST_ARGS=${HEXMESH_CTEST_ARGS:--LE container|k8s|cli}")
+[[ $image == *:* ]] || image=$image:latest
+build_image=${image%:*}-build:${image##*:}
+build_args=(--pull=never --network host --layers
+            --ignorefile "$repo/deploy/Dockerfile.dockerignore" -f "$repo/deploy/Dockerfile"
+            # The build stage runs the unit tests; not the CLI's end-to-end ones (label cli:
+            # minutes, and make test runs them on the host anyway).
+            --build-arg "CTEST_ARGS=${HEXMESH_CTEST_ARGS:--LE container|k8s|cli}")
 [[ $has_server == 0 ]] && build_args+=(--build-arg HEXMESH_ALLOW_NO_SERVER=1)
 log "podman build $image (log: $work/build.log)"
-if ! "${podman[@]}" build --pull=never --network host --layers \
-      --ignorefile "$repo/deploy/Dockerfile.dockerignore" -f "$repo/deploy/Dockerfile" \
-      "${build_args[@]}" -t "$image" "$repo" >"$work/build.log" 2>&1; then
+if ! { "${podman[@]}" build "${build_args[@]}" --target build -t "$build_image" "$repo" &&
+       "${podman[@]}" build "${build_args[@]}" -t "$image" "$repo"; } >"$work/build.log" 2>&1; then
   tail -60 "$work/build.log" >&2
   fail "podman build failed (last lines above)"
 fi
 grep -E '^(collect-runtime: runtime packages|Dockerfile: )' "$work/build.log" | sed 's/^/test-container: /' || true
-new_id=$("${podman[@]}" image inspect --format '{{.Id}}' "$image")
-if [[ -n $old_id && $old_id != "$new_id" ]]; then
-  "${podman[@]}" rmi "$old_id" >/dev/null 2>&1 || true   # the previous build, now untagged
-fi
+# Earlier builds of this Dockerfile: every image with its label that is not on the parent
+# chain of the two current tags (the layer cache of a warm run) goes. Keeps the disk bounded.
+chain() {
+  local id
+  id=$("${podman[@]}" image inspect --format '{{.Id}}' "$1" 2>/dev/null) || return 0
+  while [[ -n $id ]]; do
+    echo "${id#sha256:}"
+    id=$("${podman[@]}" image inspect --format '{{.Parent}}' "$id" 2>/dev/null) || return 0
+  done
+}
+keep_ids=$({ chain "$image"; chain "$build_image"; } | sort -u)
+for _ in 1 2 3; do  # children first: an image with children cannot go yet
+  for id in $("${podman[@]}" images -a -q --no-trunc --filter label=org.hexmesh.image | sed 's/^sha256://' | sort -u); do
+    grep -qx "$id" <<<"$keep_ids" || "${podman[@]}" rmi "$id" >/dev/null 2>&1 || true
+  done
+done
 log "image built: $("${podman[@]}" image inspect --format '{{.Size}}' "$image" |
   awk '{printf "%.0f MB", $1 / 1e6}'), user $("${podman[@]}" image inspect --format '{{.Config.User}}' "$image")"
 
