@@ -144,6 +144,9 @@ def machine_info():
                     break
         with open("/proc/meminfo") as f:
             info["mem_gib"] = round(int(f.readline().split()[1]) / 2**20, 1)
+        with open("/proc/cpuinfo") as f:
+            if re.search(r"^flags\s*:.*\bhypervisor\b", f.read(), re.M):
+                info["hypervisor"] = True  # a virtual machine
         with open("/etc/debian_version") as f:
             info["debian"] = f.read().strip()
     except OSError:
@@ -519,6 +522,7 @@ def run(args):
     outcomes = []
     outcome_lock = threading.Lock()
     e2e = collections.defaultdict(list)  # class -> seconds from the first attempt to OK (with retries)
+    retries = collections.defaultdict(list)  # class -> busy answers before the OK
     cpu0 = (machine_busy_seconds(), proc_cpu_seconds(server.proc.pid), sum(os.times()[:2]))
     t0 = time.monotonic()
     t_end = t0 + args.seconds
@@ -540,6 +544,7 @@ def run(args):
                     # within the call's likely life: its time alone x 5 + 50 ms, at most --cancel-max-delay
                     delay = r.uniform(0.0, min(args.cancel_max_delay, 5 * alone[name] + 0.05))
                 first = time.monotonic()
+                busy = 0
                 while True:
                     o = one_call(grpc, stub, req, cls, name, expected.get(name), cancel_mode, delay,
                                  args.call_timeout)
@@ -552,12 +557,14 @@ def run(args):
                         time.sleep(r.uniform(args.backoff_min, args.backoff_max))
                     if kind != "busy":
                         break
+                    busy += 1
                     if time.monotonic() >= t_end or server_died.is_set():
                         break
                     time.sleep(r.uniform(args.backoff_min, args.backoff_max))
                 if kind == "ok":
                     with outcome_lock:
                         e2e[cls].append(time.monotonic() - first)
+                        retries[cls].append(busy)
 
     threads = [threading.Thread(target=client, args=(i,), name=f"client{i}", daemon=True)
                for i in range(args.clients)]
@@ -639,12 +646,12 @@ def run(args):
            "load_test_cpu_s": cpu1[2] - cpu0[2]}
     cpu["others_cpu_s"] = cpu["machine_busy_s"] - cpu["server_cpu_s"] - cpu["load_test_cpu_s"]
     info["loadavg_end"] = open("/proc/loadavg").read().split()[:3]
-    results = summarize(args, outcomes, e2e, samples, t0, t_done, load_wall, idle_before, after, cpu, calib,
+    results = summarize(args, outcomes, e2e, retries, samples, t0, t_done, load_wall, idle_before, after, cpu, calib,
                         expected, fail)
     return finish(args, info, failures, results, work)
 
 
-def summarize(args, outcomes, e2e, samples, t0, t_done, load_wall, idle_before, after, cpu, calib, expected,
+def summarize(args, outcomes, e2e, retries, samples, t0, t_done, load_wall, idle_before, after, cpu, calib, expected,
               fail):
     counts = collections.Counter(kind for _, kind, _ in outcomes)
     status_counts = collections.Counter(o.status for o, _, _ in outcomes)
@@ -664,6 +671,8 @@ def summarize(args, outcomes, e2e, samples, t0, t_done, load_wall, idle_before, 
             "hexes_per_call": sorted({o.hexes for o in ok}),
             "p50_s": percentile(lat, 50), "p99_s": percentile(lat, 99), "max_s": max(lat) if lat else None,
             "e2e_p50_s": percentile(e2e[cls], 50), "e2e_p99_s": percentile(e2e[cls], 99),
+            "e2e_max_s": max(e2e[cls]) if e2e[cls] else None,
+            "retries_max": max(retries[cls]) if retries[cls] else 0,
         }
     ok_all = [o for o, kind, _ in outcomes if kind == "ok"]
     lat_all = [o.seconds for o in ok_all]
@@ -729,13 +738,21 @@ def summarize(args, outcomes, e2e, samples, t0, t_done, load_wall, idle_before, 
         odd = {k: v for k, v in sc.items() if k not in ("OK", "CANCELLED", "RESOURCE_EXHAUSTED")}
         if odd:
             fail(f"the server counted other statuses: {odd}")
-        if server_total != client_total:
-            fail(f"the server counted {server_total} Generate calls, the clients made {client_total}")
-        if sc.get("RESOURCE_EXHAUSTED", 0) != counts["busy"] + counts["budget"] + calib_re:
-            fail(f"server RESOURCE_EXHAUSTED {sc.get('RESOURCE_EXHAUSTED', 0)} != clients' "
-                 f"{counts['busy'] + counts['budget'] + calib_re}")
-        if sc.get("OK", 0) < counts["ok"] + calib_ok:
-            fail(f"server OK {sc.get('OK', 0)} < clients' {counts['ok'] + calib_ok}")
+        # A call this client cancelled may end on the server as CANCELLED, or as OK (it had
+        # finished), or RESOURCE_EXHAUSTED (the cancel overtook the server's busy answer), or not
+        # at all (cancelled before it reached the server). Everything else must match exactly.
+        c_cancel = counts["cancelled"]
+        s_ok, s_re, s_can = sc.get("OK", 0), sc.get("RESOURCE_EXHAUSTED", 0), sc.get("CANCELLED", 0)
+        c_ok, c_re = counts["ok"] + calib_ok, counts["busy"] + counts["budget"] + calib_re
+        acct = {"server": dict(sc), "clients": {"OK": c_ok, "RESOURCE_EXHAUSTED": c_re, "CANCELLED": c_cancel},
+                "cancelled_ended_ok_on_server": s_ok - c_ok, "cancelled_ended_busy_on_server": s_re - c_re,
+                "cancelled_never_reached_server": client_total - server_total}
+        after["accounting"] = acct
+        if not (s_ok >= c_ok and s_re >= c_re and s_can <= c_cancel and server_total <= client_total and
+                (s_ok - c_ok) + (s_re - c_re) + (client_total - server_total) == c_cancel - s_can):
+            fail(f"the server's Generate counts {dict(sc)} (total {server_total}) do not match the clients' "
+                 f"(OK {c_ok}, RESOURCE_EXHAUSTED {c_re}, CANCELLED {c_cancel}, total {client_total}) even "
+                 f"allowing for the calls the clients cancelled")
 
     return {
         "load_wall_s": load_wall,
@@ -746,7 +763,8 @@ def summarize(args, outcomes, e2e, samples, t0, t_done, load_wall, idle_before, 
         "hexes_completed": hexes,
         "latency_ok": {"p50_s": percentile(lat_all, 50), "p99_s": percentile(lat_all, 99),
                        "max_s": max(lat_all) if lat_all else None},
-        "latency_e2e_with_retries": {"p50_s": percentile(e2e_all, 50), "p99_s": percentile(e2e_all, 99)},
+        "latency_e2e_with_retries": {"p50_s": percentile(e2e_all, 50), "p99_s": percentile(e2e_all, 99),
+                                     "max_s": max(e2e_all) if e2e_all else None},
         "busy_reply_s": {"p50_s": percentile(busy_lat, 50), "p99_s": percentile(busy_lat, 99),
                          "max_s": max(busy_lat) if busy_lat else None},
         "budget_reply_s": {"p50_s": percentile(budget_lat, 50), "max_s": max(budget_lat) if budget_lat else None},
@@ -770,7 +788,7 @@ def finish(args, info, failures, results, work_dir):
     print("\n== summary")
     m = info["machine"]
     print(f"machine   {m.get('cpu', '?')}, {m.get('cpus')} CPUs, {m.get('mem_gib', '?')} GiB, "
-          f"{m.get('virt', 'bare metal?')}, Debian {m.get('debian', '?')}, kernel {m.get('kernel')}")
+          f"{m.get('virt', 'no container')}{', in a VM' if m.get('hypervisor') else ''}, Debian {m.get('debian', '?')}, kernel {m.get('kernel')}")
     print(f"commit    {info.get('commit')}; server: {info.get('server_command', '')}")
     print(f"started   {info['started_utc']} UTC; load average {' '.join(info['loadavg_start'])} at start, "
           f"{' '.join(info.get('loadavg_end', ['?']))} at end")
@@ -810,6 +828,9 @@ def finish(args, info, failures, results, work_dir):
         print()
         print("latency   of OK calls, one attempt, call start to OK status; 'with retries' from the first "
               "attempt, back-offs included")
+        print("retries   most 'server busy' answers before one OK: "
+              + ", ".join(f"{cls} {c['retries_max']}" for cls, c in r["per_class"].items() if cls != "over")
+              + f"; longest wait with retries {fmt_s(le['max_s'])} s")
         print(f"busy      RESOURCE_EXHAUSTED 'server busy' answered in p50 {fmt_s(r['busy_reply_s']['p50_s'])} s, "
               f"p99 {fmt_s(r['busy_reply_s']['p99_s'])} s, max {fmt_s(r['busy_reply_s']['max_s'])} s; "
               f"element budget refused in max {fmt_s(r['budget_reply_s']['max_s'])} s")
@@ -833,6 +854,12 @@ def finish(args, info, failures, results, work_dir):
               f"{a.get('server_generate_calls')}, exit {a.get('exit')} on SIGTERM")
         print(f"          server log lines by level {a.get('log_lines_by_level')}, "
               f"{a.get('distinct_peers')} distinct client connections")
+        if a.get("accounting"):
+            ac = a["accounting"]
+            print(f"          of the {ac['clients']['CANCELLED']} calls cancelled by the clients the server ended "
+                  f"{ac['server'].get('CANCELLED', 0)} as CANCELLED, {ac['cancelled_ended_ok_on_server']} as OK "
+                  f"(already done), {ac['cancelled_ended_busy_on_server']} as RESOURCE_EXHAUSTED (busy), and "
+                  f"{ac['cancelled_never_reached_server']} never reached it")
     print()
     if failures:
         print(f"FAILED: {len(failures)} check(s) failed" + (" (first 30 printed above)" if len(failures) > 30 else ""))
