@@ -753,6 +753,16 @@ def summarize(args, outcomes, e2e, retries, samples, t0, t_done, load_wall, idle
             fail(f"the server's Generate counts {dict(sc)} (total {server_total}) do not match the clients' "
                  f"(OK {c_ok}, RESOURCE_EXHAUSTED {c_re}, CANCELLED {c_cancel}, total {client_total}) even "
                  f"allowing for the calls the clients cancelled")
+        # hexmesh_hexes_total counts the hexes of OK calls: the clients' OK hexes, plus those of
+        # the calls that ended OK on the server although the client had cancelled them
+        s_hexes = after.get("server_hexes_total") or 0
+        c_hexes = sum(o.hexes for o, kind, _ in outcomes if kind == "ok") + \
+            sum(c["hexes"] for v in calib.values() for c in v if c["status"] == "OK")
+        biggest = max((n[1] for n in expected.values() if n), default=0)
+        acct["hexes"] = {"server": s_hexes, "clients": c_hexes}
+        if not (c_hexes <= s_hexes <= c_hexes + max(0, s_ok - c_ok) * biggest):
+            fail(f"the server's hexmesh_hexes_total {s_hexes:.0f} does not match the clients' {c_hexes} hexes of "
+                 f"OK calls (+ at most {max(0, s_ok - c_ok)} calls that ended OK after a client cancel)")
 
     return {
         "load_wall_s": load_wall,
