@@ -22,12 +22,13 @@ Checked, each a failure (exit 1) when it does not hold:
     busy" before any response (counted apart, retried after a back-off) or, for the "over"
     class only, RESOURCE_EXHAUSTED for the element budget. Anything else fails;
   * the server is alive during and after the load, health SERVING at the end, its gauges
-    (calls in flight, workers busy, jobs queued) back to 0, its calls_total by code
-    consistent with the clients' counts, and it exits 0 on SIGTERM;
+    (calls in flight, workers busy, jobs queued) back to 0, its hexmesh_calls_total by code
+    and hexmesh_hexes_total consistent with the clients' counts (allowing only for the races
+    of client-side cancellation), no warn/error line in its log, and it exits 0 on SIGTERM;
   * resident memory flat once warm: the highest VmRSS (sampled every 0.5 s from
     /proc/PID/status) in the last --window seconds of the load is at most the highest in the
     --window seconds after --warmup plus max(--rss-growth-mb, --rss-growth-pct %); and the
-    idle RSS after the load is at most the idle RSS after the warm-up plus the same bound.
+    idle RSS after the load is at most the idle RSS after the calibration plus the same bound.
 
 Prints a summary (throughput in calls/s and hexes/s of completed calls, p50/p99 latency per
 class and overall, counts per status, peak RSS, RSS flatness, machine and its load) and
@@ -632,14 +633,15 @@ def run(args):
         lv = re.match(r"\S+ \S+ (\w+) ", line) or re.search(r'"level":"(\w+)"', line)
         level = lv.group(1) if lv else "other"
         levels[level] += 1
-        if level in ("error", "critical", "other") or re.search(r"Sanitizer|terminate called|Segmentation", line):
+        if level in ("warn", "warning", "error", "critical", "other") or \
+                re.search(r"Sanitizer|terminate called|Segmentation", line):
             bad_log.append(line)
     after["log_lines_by_level"] = dict(levels)
     after["log_bad_lines"] = bad_log[:20]
     peers = {m.group(1) for m in re.finditer(r"peer=(\S+)", log)}
     after["distinct_peers"] = len(peers)
     if bad_log:
-        fail(f"{len(bad_log)} error or unexpected lines in the server log, first: {bad_log[0]}")
+        fail(f"{len(bad_log)} warning, error or unexpected lines in the server log, first: {bad_log[0]}")
 
     cpu = {"machine_busy_s": cpu1[0] - cpu0[0],
            "server_cpu_s": cpu1[1] - cpu0[1] if cpu1[1] is not None and cpu0[1] is not None else 0,
@@ -798,7 +800,8 @@ def finish(args, info, failures, results, work_dir):
     print("\n== summary")
     m = info["machine"]
     print(f"machine   {m.get('cpu', '?')}, {m.get('cpus')} CPUs, {m.get('mem_gib', '?')} GiB, "
-          f"{m.get('virt', 'no container')}{', in a VM' if m.get('hypervisor') else ''}, Debian {m.get('debian', '?')}, kernel {m.get('kernel')}")
+          f"{m.get('virt', 'no container')}{', in a VM' if m.get('hypervisor') else ''}, "
+          f"Debian {m.get('debian', '?')}, kernel {m.get('kernel')}")
     print(f"commit    {info.get('commit')}; server: {info.get('server_command', '')}")
     print(f"started   {info['started_utc']} UTC; load average {' '.join(info['loadavg_start'])} at start, "
           f"{' '.join(info.get('loadavg_end', ['?']))} at end")
@@ -847,7 +850,8 @@ def finish(args, info, failures, results, work_dir):
         mem = r["memory"]
         print(f"memory    peak RSS {mib(mem.get('peak_rss_kb_vmhwm'))} MiB (VmHWM, whole run); highest sample "
               f"{mib(mem.get('max_sampled_rss_kb'))} MiB; {mem['samples']} samples every {mem['interval_s']:g} s")
-        print(f"          RSS at warm-up end ({args.warmup:g} s) {mib(mem.get('rss_at_warmup_end_kb'))} MiB, at the end "
+        print(f"          RSS at warm-up end ({args.warmup:g} s) {mib(mem.get('rss_at_warmup_end_kb'))} MiB, "
+              f"at the end "
               f"{mib(mem.get('rss_at_end_kb'))} MiB")
         if "growth_kb" in mem:
             print(f"          highest RSS in the {mem['window_s']:g} s after warm-up "
