@@ -1,5 +1,7 @@
 // The pipeline driver: the stages of pipeline.h in order, each timed.
 #include <chrono>
+#include <exception>
+#include <thread>
 
 #include "core/pipeline.h"
 
@@ -18,6 +20,35 @@ class StageClock {
  private:
   std::vector<std::pair<std::string, double>>& out_;
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+// Runs the caller's hook on its own thread; an exception from it (the hook is caller code)
+// becomes an error rather than std::terminate.
+class HookThread {
+ public:
+  HookThread(const MeshBuiltHook& hook, const HexMesh& mesh) {
+    if (!hook) return;
+    thread_ = std::thread([this, &hook, &mesh] {
+      try {
+        status_ = hook(mesh);
+      } catch (const std::exception& e) {
+        status_ = Error{ErrorCode::kInternal, std::string("mesh hook failed: ") + e.what()};
+      } catch (...) {
+        status_ = Error{ErrorCode::kInternal, "mesh hook failed"};
+      }
+    });
+  }
+  HookThread(const HookThread&) = delete;
+  HookThread& operator=(const HookThread&) = delete;
+  ~HookThread() { Join(); }
+  Status Join() {
+    if (thread_.joinable()) thread_.join();
+    return status_;
+  }
+
+ private:
+  std::thread thread_;
+  Status status_;
 };
 
 }  // namespace
@@ -39,15 +70,20 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   auto planned = PlanRefinement(model, recognition, options.refine, budget, ctx);
   if (!planned) return planned.error();
   clock.Lap("refine");
+  if (options.on_planned) options.on_planned(planned->figures);
   auto mesh = BuildMesh(model, planned.value(), ctx);
   if (!mesh) return mesh.error();
   clock.Lap("build");
   if (ctx.cancelled()) return Cancelled("cancelled before measuring quality");
   ctx.report("quality", 0.0, "measuring");
   MeshResult out;
-  out.quality = MeasureQuality(mesh.value(), model.domain.box.min, model.domain.box.max, &ctx);
+  {
+    HookThread hook(options.on_mesh_built, mesh.value());
+    out.quality = MeasureQuality(mesh.value(), model.domain.box.min, model.domain.box.max, &ctx);
+    clock.Lap("quality");
+    if (Status s = hook.Join(); !s) return s.error();
+  }
   if (ctx.cancelled()) return Cancelled("cancelled while measuring quality");
-  clock.Lap("quality");
   ctx.report("quality", 1.0, "done");
   out.recognition = std::move(recognition);
   out.refinement = planned->figures;

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -101,11 +102,20 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
 // Steps 5-6: templates to hexes, nodes merged by integer lattice keys, tagged boundary quads.
 Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& plan, const RunContext& ctx);
 
+// What GenerateMesh calls back with the built mesh. It runs on a thread of its own while
+// MeasureQuality runs on the caller's thread, so a caller can write or stream the mesh
+// meanwhile; both only read the mesh. It must not keep a reference past its return.
+// An error it returns ends GenerateMesh with that error (once quality is done).
+using MeshBuiltHook = std::function<Status(const HexMesh& mesh)>;
+
 struct GenerateOptions {
   RecognizeOptions recognize;
   RefineOptions refine;
   std::optional<DividedModel> drm_edits;  // the user's edited DRM, if any
   std::uint64_t max_elements_cap = 0;      // a caller-wide cap (server); 0 = none
+  // Called once the refinement is planned, with the exact hex count BuildMesh will make.
+  std::function<void(const RefinementFigures& planned)> on_planned;
+  MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures
 };
 
 struct MeshResult {
@@ -115,7 +125,9 @@ struct MeshResult {
   QualityReport quality;
 };
 
-// The driver: runs the stages above in order, timing each into quality.stage_seconds.
+// The driver: runs the stages above in order, timing each into quality.stage_seconds
+// ("recognize", "refine", "build", "quality"; the hook's time is the caller's to report, as
+// it overlaps "quality").
 Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options,
                                 const RunContext& ctx);
 

@@ -175,14 +175,18 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
   // eps_t: node degrees in the edge graph, from a node -> hex-corner incidence (CSR) so that
   // each node's neighbours are collected, sorted and counted without a global edge table.
   // The nodes are taken in a few bands, each with its own small CSR, to bound the memory.
+  // The corner counts of all nodes are taken once (one pass); each band then fills only its
+  // own incidence in one more pass.
+  std::vector<std::uint32_t> corner_count(nn + 1, 0);
+  for (std::uint32_t v : mesh.hexes) ++corner_count[v + 1];
   constexpr std::size_t kBands = 8;
   std::array<double, kBands> dev_part{};
   std::array<std::uint64_t, kBands> inner_part{};
   detail::ParallelTasks(kBands, nn >= 65536 ? 4 : 1, [&](std::size_t band) {
     const std::size_t n0 = nn * band / kBands, n1 = nn * (band + 1) / kBands;
-    std::vector<std::uint32_t> offset(n1 - n0 + 1, 0);
-    for (std::uint32_t v : mesh.hexes)
-      if (v >= n0 && v < n1) ++offset[v - n0 + 1];
+    std::vector<std::uint32_t> offset(corner_count.begin() + static_cast<std::ptrdiff_t>(n0),
+                                      corner_count.begin() + static_cast<std::ptrdiff_t>(n1 + 1));
+    offset[0] = 0;
     for (std::size_t n = 0; n + 1 < offset.size(); ++n) offset[n + 1] += offset[n];
     std::vector<std::uint32_t> incident(offset.back());
     std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);

@@ -1,5 +1,9 @@
 // The whole pipeline on real models, checked by geometric truths computed independently:
 // conformity, exact material volumes, bubbles honoured, positive Jacobians, tagged boundaries.
+#include <algorithm>
+#include <atomic>
+#include <stdexcept>
+
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -168,6 +172,84 @@ TEST(GenerateMesh, RandomModelsAreSound) {
       for (const MaterialStats& s : merged->quality.materials) EXPECT_NEAR(s.volume, want.at(s.material), 1e-9 * s.volume);
     }
   }
+}
+
+}  // namespace
+}  // namespace hexmesh
+
+namespace hexmesh {
+namespace {
+
+// The hooks: on_planned sees the exact count BuildMesh makes; on_mesh_built sees the very
+// mesh that is returned (while the quality is measured), once; its error ends the run.
+TEST(GenerateMeshHooks, SeeThePlanAndTheBuiltMesh) {
+  const Model m = testing::ECoreModel(false);
+  GenerateOptions opt;
+  int planned_calls = 0, built_calls = 0;
+  std::uint64_t planned = 0;
+  std::vector<std::uint32_t> seen_hexes;
+  std::vector<double> seen_xyz;
+  opt.on_planned = [&](const RefinementFigures& f) {
+    ++planned_calls;
+    planned = f.estimated_hexes;
+  };
+  opt.on_mesh_built = [&](const HexMesh& mesh) -> Status {
+    ++built_calls;
+    seen_hexes.assign(mesh.hexes.begin(), mesh.hexes.end());
+    seen_xyz.assign(mesh.xyz.begin(), mesh.xyz.end());
+    return {};
+  };
+  const auto r = GenerateMesh(m, opt, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(planned_calls, 1);
+  EXPECT_EQ(built_calls, 1);
+  EXPECT_EQ(planned, r->mesh.hex_count());
+  EXPECT_TRUE(std::equal(seen_hexes.begin(), seen_hexes.end(), r->mesh.hexes.begin(), r->mesh.hexes.end()));
+  EXPECT_TRUE(std::equal(seen_xyz.begin(), seen_xyz.end(), r->mesh.xyz.begin(), r->mesh.xyz.end()));
+  // The same mesh and quality as without hooks.
+  const auto plain = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->quality.hexes, r->quality.hexes);
+  EXPECT_EQ(plain->quality.eps_t, r->quality.eps_t);
+  EXPECT_EQ(plain->quality.scaled_jacobian.min, r->quality.scaled_jacobian.min);
+  std::vector<std::string> stages;
+  for (const auto& s : r->quality.stage_seconds) stages.push_back(s.first);
+  EXPECT_EQ(stages, (std::vector<std::string>{"recognize", "refine", "build", "quality"}));
+}
+
+TEST(GenerateMeshHooks, HookErrorEndsTheRun) {
+  const Model m = testing::ECoreModel(false);
+  GenerateOptions opt;
+  opt.on_mesh_built = [](const HexMesh&) -> Status { return Error{ErrorCode::kResourceExhausted, "disk full"}; };
+  const auto r = GenerateMesh(m, opt, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kResourceExhausted);
+  EXPECT_EQ(r.error().message, "disk full");
+}
+
+TEST(GenerateMeshHooks, HookExceptionIsAnInternalError) {
+  const Model m = testing::ECoreModel(false);
+  GenerateOptions opt;
+  opt.on_mesh_built = [](const HexMesh&) -> Status { throw std::runtime_error("boom"); };
+  const auto r = GenerateMesh(m, opt, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kInternal);
+  EXPECT_NE(r.error().message.find("boom"), std::string::npos);
+}
+
+TEST(GenerateMeshHooks, CancelFromTheHookStopsTheQuality) {
+  const Model m = testing::ECoreModel(false);
+  std::atomic<bool> cancel{false};
+  RunContext ctx;
+  ctx.cancel = &cancel;
+  GenerateOptions opt;
+  opt.on_mesh_built = [&](const HexMesh&) -> Status {
+    cancel = true;  // e.g. the client went away while the mesh was streamed
+    return {};
+  };
+  const auto r = GenerateMesh(m, opt, ctx);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
 }
 
 }  // namespace
