@@ -305,18 +305,58 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
     }
   }
 
-  // 3. Mesh, here or on the server; either way a HexMesh and its quality report.
+  // The outputs: each file is written to a temporary and renamed, so none is half-written.
+  // Returns 0 or the exit code. Locally it runs while the core measures the quality.
   ProgressLine progress(ProgressWanted(common), ProgressJson(common));
+  std::vector<std::string> written;
+  double write_seconds = 0.0;
+  auto write_outputs = [&](const HexMesh& mesh) -> int {
+    const auto write_start = std::chrono::steady_clock::now();
+    // Only the .vtu carries the per-hex scaled Jacobian; skip the pass otherwise.
+    const bool any_vtu = std::any_of(command.outputs.begin(), command.outputs.end(), [](const std::string& p) {
+      return p.size() >= 4 && p.compare(p.size() - 4, 4, ".vtu") == 0;
+    });
+    const std::vector<double> scaled_jacobian = any_vtu ? ScaledJacobians(mesh) : std::vector<double>{};
+    io::WriteOptions write_options;
+    write_options.msh = command.binary ? io::MshEncoding::kBinary : io::MshEncoding::kAscii;
+    for (const std::string& path : command.outputs) {
+      if (Interrupted(common)) {
+        std::cerr << "hexmesh: interrupted" << std::endl;
+        return kExitInterrupted;
+      }
+      progress.Update("write", 0.0, path);
+      Status s = io::WriteMeshFile(path, mesh, scaled_jacobian, write_options);
+      progress.Clear();
+      if (!s) {
+        const bool io_failure = s.error().message.rfind("cannot write", 0) == 0;
+        return io_failure ? Fail(kExitIoErr, s.error().message) : FailWith(s.error(), path);
+      }
+      written.push_back(path);
+    }
+    write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
+    return 0;
+  };
+
+  // 3. Mesh, here or on the server; either way a HexMesh and its quality report.
+  const auto mesh_start = std::chrono::steady_clock::now();
   std::optional<MeshResult> local_result;
   RemoteMesh remote_result;
-  const HexMesh* mesh = nullptr;
   v1::QualityReport report;
   if (!remote) {
     LocalDeadline deadline(common);
     RunContext ctx = MakeContext(common, &progress);
     ctx.cancel = deadline.flag();
+    int write_exit = 0;
+    if (!command.outputs.empty()) {
+      options.on_mesh_built = [&](const HexMesh& mesh) -> Status {
+        write_exit = write_outputs(mesh);
+        if (write_exit != 0) return Error{ErrorCode::kInternal, "the mesh files were not written"};
+        return {};
+      };
+    }
     auto result = GenerateMesh(loaded->model, options, ctx);
     progress.Clear();
+    if (write_exit != 0) return write_exit;  // its message is printed already
     if (!result && deadline.expired()) {
       return Fail(kExitCallBase + static_cast<int>(grpc::StatusCode::DEADLINE_EXCEEDED),
                   "DEADLINE_EXCEEDED: meshing took longer than --deadline " + Seconds(common.deadline_seconds));
@@ -326,7 +366,6 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
       return FailWith(result.error(), context);
     }
     local_result = std::move(*result);
-    mesh = &local_result->mesh;
     report = convert::QualityToProto(*local_result, loaded->model.name);
   } else {
     grpc::Status status = RemoteGenerate(
@@ -335,41 +374,17 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
         &remote_result);
     progress.Clear();
     if (!status.ok()) return FailCall(status, common, input_context);
-    mesh = &remote_result.mesh;
     report = std::move(remote_result.quality);
-  }
-
-  // 4. Outputs: each file is written to a temporary and renamed, so none is half-written.
-  std::vector<std::string> written;
-  const auto write_start = std::chrono::steady_clock::now();
-  if (!command.outputs.empty()) {
-    // Only the .vtu carries the per-hex scaled Jacobian; skip the pass otherwise.
-    const bool any_vtu = std::any_of(command.outputs.begin(), command.outputs.end(), [](const std::string& p) {
-      return p.size() >= 4 && p.compare(p.size() - 4, 4, ".vtu") == 0;
-    });
-    const std::vector<double> scaled_jacobian = any_vtu ? ScaledJacobians(*mesh) : std::vector<double>{};
-    io::WriteOptions write_options;
-    write_options.msh = command.binary ? io::MshEncoding::kBinary : io::MshEncoding::kAscii;
-    for (const std::string& path : command.outputs) {
-      if (Interrupted(common)) {
-        std::cerr << "hexmesh: interrupted" << std::endl;
-        return kExitInterrupted;
-      }
-      progress.Update("write", 0.0, path);
-      Status s = io::WriteMeshFile(path, *mesh, scaled_jacobian, write_options);
-      progress.Clear();
-      if (!s) {
-        const bool io_failure = s.error().message.rfind("cannot write", 0) == 0;
-        return io_failure ? Fail(kExitIoErr, s.error().message) : FailWith(s.error(), path);
-      }
-      written.push_back(path);
+    if (!command.outputs.empty()) {
+      if (int code = write_outputs(remote_result.mesh); code != 0) return code;
     }
   }
 
+  // 4. The report: the write stage (locally it overlapped "quality").
   if (!command.outputs.empty()) {
     v1::StageSeconds* write = report.add_stage_seconds();
     write->set_stage("write");
-    write->set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
+    write->set_seconds(write_seconds);
   }
   if (!command.stats_json.empty()) {
     Status s = WriteFileAtomic(command.stats_json, convert::ToJson(report, convert::JsonNames::kProtoNames));
@@ -377,7 +392,8 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
     written.push_back(command.stats_json);
   }
 
-  PrintQualityTable(std::cout, report, written);
+  PrintQualityTable(std::cout, report, written,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - mesh_start).count());
   std::cout.flush();
   return Interrupted(common) ? kExitInterrupted : kExitOk;
 }

@@ -33,7 +33,8 @@ void PrintLost(std::ostream& out, const std::string& body, double exact, double 
 
 }  // namespace
 
-void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std::vector<std::string>& written) {
+void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std::vector<std::string>& written,
+                       double wall_seconds) {
   const v1::ScaledJacobianStats& sj = r.scaled_jacobian();
   out << "mesh: " << (r.name().empty() ? std::string("(unnamed)") : r.name()) << "\n";
   out << "  nodes            " << r.nodes() << "\n";
@@ -64,6 +65,8 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std:
       total += s.seconds();
     }
     out << "  " << Pad("total", 16) << " " << Fmt("%8.3f", total) << "\n";
+    // Locally the files are written while the quality is measured, so the wall time is less.
+    if (wall_seconds > 0.0) out << "  " << Pad("wall", 16) << " " << Fmt("%8.3f", wall_seconds) << "\n";
   }
   if (r.warnings_size() > 0 || r.lost_volume_size() > 0) {
     out << "warnings\n";

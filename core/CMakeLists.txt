@@ -4,6 +4,7 @@ add_library(hexmesh_core
   bubbles.cpp
   build_mesh.cpp
   generate_mesh.cpp
+  improve_quality.cpp
   plan_refinement.cpp
   quality.cpp
   recognize_shapes.cpp

@@ -12,8 +12,6 @@ add_library(hexmesh_server_lib STATIC
   metrics.h
   server.cc
   server.h
-  staged_pipeline.cc
-  staged_pipeline.h
   worker_pool.cc
   worker_pool.h)
 add_library(hexmesh::server ALIAS hexmesh_server_lib)

@@ -12,7 +12,6 @@
 #include "core/pipeline.h"
 #include "server/logging.h"
 #include "server/metrics.h"
-#include "server/staged_pipeline.h"
 #include "server/worker_pool.h"
 #include "stream/mesh_stream.h"
 #include "stream/status_name.h"
@@ -142,36 +141,46 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
       SendProgress(stage, fraction, message);
     };
 
-    grpc::Status outcome = grpc::Status::OK;
-    {
-      auto built = BuildStages(*model, options, ctx, [this](std::uint64_t planned) {
-        std::lock_guard<std::mutex> lock(mu_);
-        planned_hexes_ = planned;
-      });
-      if (!built) return Close(convert::ToGrpcStatus(built.error()));
-      hexes_ = built->mesh.hex_count();
-      {
-        std::unique_lock<std::mutex> lock(mu_);
-        streaming_ = true;  // no progress events from here on
-        chunker_.emplace(built->mesh, *chunk_bytes);
-        Pump(lock);
-      }
-      RunContext quiet;  // the quality stage's events would come after the header
-      quiet.cancel = &cancel_;
-      v1::QualityReport report = convert::QualityToProto(MeasureStages(*model, *built, quiet), model->name,
-                                                         built->recognition.lost, built->refinement);
+    // The core calls back with the built mesh on a thread of its own while it measures the
+    // quality: the mesh is streamed meanwhile (chunks made one at a time as the previous one
+    // is written), and the hook returns only when the chunker is done with the mesh.
+    options.on_planned = [this](const RefinementFigures& planned) {
+      std::lock_guard<std::mutex> lock(mu_);
+      planned_hexes_ = planned.estimated_hexes;
+    };
+    options.on_mesh_built = [this, bytes = *chunk_bytes](const HexMesh& mesh) -> Status {
+      hexes_ = mesh.hex_count();
       std::unique_lock<std::mutex> lock(mu_);
+      streaming_ = true;  // no progress events from here on
+      chunker_.emplace(mesh, bytes);
+      Pump(lock);  // returns with the lock released when it started a write
+      if (!lock.owns_lock()) lock.lock();
+      wake_.wait(lock, [this] { return chunks_done_ || (broken_ && !writing_); });
+      chunker_.reset();
+      if (broken_) return Cancelled("the stream broke while the mesh was sent");
+      return {};
+    };
+    {
+      auto result = GenerateMesh(*model, options, ctx);
+      if (!result) {
+        std::unique_lock<std::mutex> lock(mu_);
+        const bool broken = broken_;
+        lock.unlock();
+        return Close(broken ? CancelledStatus() : convert::ToGrpcStatus(result.error()));
+      }
+      v1::QualityReport report = convert::QualityToProto(*result, model->name);
+      result->mesh = HexMesh{};  // freed before the quality goes out, as the stream ends
+      std::unique_lock<std::mutex> lock(mu_);
+      if (broken_) {
+        lock.unlock();
+        return Close(CancelledStatus());
+      }
       quality_ = std::move(report);
       quality_ready_ = true;
-      // The chunker reads the mesh: wait until it is done, or the call broke and no chunk is
-      // being made, before the mesh is freed.
-      wake_.wait(lock, [this] { return chunks_done_ || (broken_ && !writing_); });
-      if (broken_) outcome = CancelledStatus();
-      chunker_.reset();
-      if (!broken_) Pump(lock);  // the quality report, when the last chunk is out
-    }  // the mesh is freed here, before the stream ends
+      Pump(lock);  // the quality report: the last chunk is out
+    }
     Log(Level::kDebug, "mesh streamed", {{"peer", peer_}, {"chunks", chunks_sent_}});
-    Close(std::move(outcome));
+    Close(grpc::Status::OK);
   }
 
   void Cancel() override {

@@ -1,5 +1,6 @@
 # Unit tests of hexmesh_core, one file per core source they exercise.
 add_executable(hexmesh_core_tests
+  improve_quality_test.cpp
   mesh_checks.cpp
   pipeline_test.cpp
   plan_refinement_test.cpp

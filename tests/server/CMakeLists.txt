@@ -1,4 +1,4 @@
-# Tests of the meshing service: unit tests (stream/, the worker pool, the staged pipeline)
+# Tests of the meshing service: unit tests (stream/, the worker pool)
 # and end-to-end tests that start real hexmesh-server processes on free loopback ports and
 # drive them with the `hexmesh` CLI and a Python client (server_test.py, one ctest test per
 # case, label "server").

@@ -1,5 +1,5 @@
 // Unit tests of the service's parts that need no network: the mesh <-> chunk stream
-// (stream/), the worker pool, and the staged pipeline against the core's GenerateMesh.
+// (stream/) and the worker pool.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -14,7 +14,6 @@
 #include "convert/model_from_proto.h"
 #include "core/pipeline.h"
 #include "server/mesh_service.h"
-#include "server/staged_pipeline.h"
 #include "server/worker_pool.h"
 #include "stream/mesh_stream.h"
 
@@ -36,10 +35,6 @@ std::string ModelJson(const std::string& extra = "", const std::string& density 
                           : density) +
          "}";
 }
-
-// A foil thinner than the merge tolerance: it loses its volume (a warning).
-const std::string kFoil =
-    R"(, {"name": "foil", "material": 4, "box": {"min": {"x": 10, "y": 10, "z": 10}, "max": {"x": 30, "y": 30, "z": 10.2}}})";
 
 Model ParseModel(const std::string& json) {
   auto request = convert::ParseMeshRequestJson(json);
@@ -270,76 +265,6 @@ TEST(WorkerPool, ZeroQueueTakesOnlyIdleWorkers) {
   go = true;
   pool.Shutdown();
   EXPECT_EQ(ran.load(), 2);
-}
-
-// ---------------------------------------------------------------------------------------
-// server/staged_pipeline == core GenerateMesh
-
-void ExpectSameAsGenerateMesh(const Model& model, const GenerateOptions& options) {
-  auto whole = GenerateMesh(model, options, {});
-  auto built = server::BuildStages(model, options, {});
-  ASSERT_EQ(whole.ok(), built.ok());
-  if (!whole.ok()) {
-    EXPECT_EQ(whole.error().code, built.error().code);
-    EXPECT_EQ(whole.error().message, built.error().message);
-    return;
-  }
-  const QualityReport q = server::MeasureStages(model, *built, {});
-  ExpectSameMesh(whole->mesh, built->mesh);
-  const QualityReport& w = whole->quality;
-  EXPECT_EQ(q.nodes, w.nodes);
-  EXPECT_EQ(q.hexes, w.hexes);
-  EXPECT_EQ(q.boundary_quads, w.boundary_quads);
-  EXPECT_EQ(q.inner_nodes, w.inner_nodes);
-  EXPECT_EQ(q.eps_t, w.eps_t);
-  EXPECT_EQ(q.eps_g, w.eps_g);
-  EXPECT_EQ(q.scaled_jacobian.min, w.scaled_jacobian.min);
-  EXPECT_EQ(q.scaled_jacobian.histogram, w.scaled_jacobian.histogram);
-  ASSERT_EQ(q.materials.size(), w.materials.size());
-  for (std::size_t i = 0; i < q.materials.size(); ++i) {
-    EXPECT_EQ(q.materials[i].hexes, w.materials[i].hexes);
-    EXPECT_EQ(q.materials[i].volume, w.materials[i].volume);
-  }
-  ASSERT_EQ(q.stage_seconds.size(), w.stage_seconds.size());
-  for (std::size_t i = 0; i < q.stage_seconds.size(); ++i) EXPECT_EQ(q.stage_seconds[i].first, w.stage_seconds[i].first);
-  EXPECT_EQ(q.warnings, w.warnings);
-  EXPECT_EQ(built->refinement.leaves, whole->refinement.leaves);
-  EXPECT_EQ(built->refinement.leaves_per_level, whole->refinement.leaves_per_level);
-  ASSERT_EQ(built->recognition.lost.size(), whole->recognition.lost.size());
-}
-
-TEST(StagedPipeline, SameAsGenerateMesh) { ExpectSameAsGenerateMesh(ParseModel(ModelJson()), {}); }
-
-TEST(StagedPipeline, SameWarningsForLostVolume) {
-  const Model model = ParseModel(ModelJson(kFoil));
-  auto whole = GenerateMesh(model, {}, {});
-  ASSERT_TRUE(whole.ok());
-  ASSERT_FALSE(whole->quality.warnings.empty());
-  ExpectSameAsGenerateMesh(model, {});
-}
-
-TEST(StagedPipeline, SameWithDrmEditsAndWithACap) {
-  const Model model = ParseModel(ModelJson());
-  auto recognized = RecognizeShapes(model, {}, {});
-  ASSERT_TRUE(recognized.ok());
-  GenerateOptions options;
-  options.drm_edits = recognized->drm;
-  options.drm_edits->axes[2].divisions[0] += 2;
-  ExpectSameAsGenerateMesh(model, options);
-  GenerateOptions capped;
-  capped.max_elements_cap = 500;
-  ExpectSameAsGenerateMesh(model, capped);  // the same RESOURCE_EXHAUSTED error
-}
-
-TEST(StagedPipeline, SameErrors) {
-  ExpectSameAsGenerateMesh(ParseModel(ModelJson("", R"({"baseSize": -1})")), {});
-  ExpectSameAsGenerateMesh(ParseModel(ModelJson("", R"({"baseSize": 1, "maxElements": 100})")), {});
-  std::atomic<bool> cancel{true};
-  RunContext ctx;
-  ctx.cancel = &cancel;
-  auto built = server::BuildStages(ParseModel(ModelJson()), {}, ctx);
-  ASSERT_FALSE(built.ok());
-  EXPECT_EQ(built.error().code, ErrorCode::kCancelled);
 }
 
 TEST(StatusCodeName, Names) {
