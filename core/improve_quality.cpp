@@ -29,6 +29,7 @@ constexpr std::int8_t kFixed = 0, kFree = 1, kSlideX = 2;
 constexpr double kSoftBeta = 30.0;  // soft-min sharpness over corner values in [-1, 1]
 constexpr double kMinGain = 1e-4;
 constexpr double kLevelStep = 0.05;
+constexpr std::size_t kBlock = 256;   // hexes per block of the kept minima
 // Line search along the gradient: from kFirstStep to kLastStep times the node's shortest edge,
 // halving; then the axis pattern at kPatternStep.
 constexpr double kFirstStep = 0.2, kLastStep = 0.005, kPatternStep = 0.02;   // a sweep whose moves all gain less ends the stage
@@ -104,7 +105,7 @@ std::array<Affected, 4> AffectedCorners(int c) {
 class NodeOptimizer {
  public:
   NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target)
-      : mesh_(mesh), nb_(nb), target_(target), level_(target) {
+      : mesh_(mesh), nb_(nb), target_(target), level_(target), cur_(nb.sj0) {
     for (int c = 0; c < 8; ++c) affected_[c] = AffectedCorners(c);
   }
 
@@ -134,14 +135,14 @@ class NodeOptimizer {
       bool dep[8] = {};
       for (const Affected& a : affected_[l.at]) dep[a.corner] = true;
       l.fixed_min = 1.0;
-      double all_min = 1.0;
       for (int c = 0; c < 8; ++c) {
+        if (dep[c]) continue;
         double q;
         if (!Corner(l.p, c, &q, nullptr, -2)) l.collapsed = true;
-        all_min = std::min(all_min, q);
-        if (!dep[c]) l.fixed_min = std::min(l.fixed_min, q);
+        l.fixed_min = std::min(l.fixed_min, q);
       }
-      l.sj_now = l.collapsed ? 0.0 : all_min;
+      l.lh = lh;
+      l.sj_now = cur_[lh];
       local_.push_back(l);
     }
   }
@@ -245,9 +246,22 @@ class NodeOptimizer {
       if (!moved) break;
       ++made;
     }
-    if (made > 0)
+    if (made > 0) {
       for (int a = 0; a < 3; ++a)
         if (a != frozen) mesh_.xyz[3 * node + a] = x[a];  // the frozen coordinate stays bit-exact
+      const Eigen::Vector3d placed = mesh_.node(node);
+      for (Local& l : local_) {  // the incident hexes' scaled Jacobians at the new position
+        l.p[l.at] = placed;
+        double m = 1.0;
+        bool collapsed = false;
+        for (int c = 0; c < 8; ++c) {
+          double q;
+          if (!Corner(l.p, c, &q, nullptr, -2)) collapsed = true;
+          m = std::min(m, q);
+        }
+        cur_[l.lh] = collapsed ? 0.0 : m;
+      }
+    }
     *moved_any = made > 0;
     return now.min - start_min;
   }
@@ -255,10 +269,9 @@ class NodeOptimizer {
   // The level being worked towards (<= target): hexes at or above it stay there.
   void SetLevel(double level) { level_ = level; }
 
-  double LocalMin(std::size_t w) {
-    Load(w);
+  double LocalMin(std::size_t w) const {
     double m = 1.0;
-    for (const Local& l : local_) m = std::min(m, l.sj_now);
+    for (std::uint32_t s = nb_.offset[w]; s < nb_.offset[w + 1]; ++s) m = std::min(m, cur_[nb_.incident[s]]);
     return m;
   }
 
@@ -269,6 +282,7 @@ class NodeOptimizer {
     double sj0 = 1.0;
     double fixed_min = 1.0;
     double sj_now = 1.0;  // before the node moves
+    std::uint32_t lh = 0;  // local hex index
     bool collapsed = false;
   };
 
@@ -314,6 +328,7 @@ class NodeOptimizer {
   double target_;
   double level_;
   std::array<std::array<Affected, 4>, 8> affected_{};
+  std::vector<double> cur_;  // per local hex: its scaled Jacobian now
   std::vector<Local> local_;
   std::vector<double> values_;
   std::vector<Eigen::Vector3d> grads_;
@@ -341,17 +356,25 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   ctx.report("improve", 0.0, "finding poor hexes");
 
   // 1. The hexes below the target and the mesh minimum (one parallel pass).
+  // The minimum per block of kBlock hexes is kept, so that the minimum after the stage needs
+  // only the blocks that hold a changed hex.
   struct Part {
     double min = 1.0;
     std::vector<std::uint32_t> bad;
+    std::size_t first_block = 0;
+    std::vector<double> block_min;
   };
   std::vector<Part> parts(4);
   const int chunks = detail::ParallelChunks(nh, [&](int chunk, std::size_t begin, std::size_t end) {
     Part& part = parts[chunk];
+    part.first_block = begin / kBlock;
+    part.block_min.assign(end > begin ? (end - 1) / kBlock - part.first_block + 1 : 0, 1.0);
     for (std::size_t h = begin; h < end; ++h) {
       if (poll(h - begin)) return;
       const double s = HexSj(mesh, h);
       part.min = std::min(part.min, s);
+      double& bm = part.block_min[h / kBlock - part.first_block];
+      bm = std::min(bm, s);
       if (s < target) part.bad.push_back(static_cast<std::uint32_t>(h));
     }
   });
@@ -364,9 +387,12 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   lap("scaled Jacobians");
   std::vector<std::uint32_t> bad;
   fig.min_sj_before = 1.0;
+  std::vector<double> block_min((nh + kBlock - 1) / kBlock, 1.0);
   for (int c = 0; c < chunks; ++c) {
     fig.min_sj_before = std::min(fig.min_sj_before, parts[c].min);
     bad.insert(bad.end(), parts[c].bad.begin(), parts[c].bad.end());
+    for (std::size_t b = 0; b < parts[c].block_min.size(); ++b)
+      block_min[parts[c].first_block + b] = std::min(block_min[parts[c].first_block + b], parts[c].block_min[b]);
   }
   parts = {};
   fig.hexes_below_target_before = bad.size();
@@ -534,28 +560,23 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   }
 
   lap("sweeps");
-  // 6. Figures after. Hexes outside the neighbourhood did not change and were all >= target.
-  double nb_min = 1.0;
+  // 6. Figures after: only hexes incident to a work node can have changed; the blocks that hold
+  // one are measured again, the others keep their minimum.
   std::uint64_t below = 0;
+  std::vector<char> dirty(block_min.size(), 0);
   for (std::uint32_t h : nb.hexes) {
-    const double s = HexSj(mesh, h);
-    nb_min = std::min(nb_min, s);
-    below += s < target;
+    below += HexSj(mesh, h) < target;
+    dirty[h / kBlock] = 1;
   }
   fig.hexes_below_target_after = below;
-  if (nb_min < target) {
-    fig.min_sj_after = nb_min;
-  } else {  // the minimum may be outside the neighbourhood: one more pass
-    std::vector<double> mins(4, 1.0);
-    const int c2 = detail::ParallelChunks(nh, [&](int chunk, std::size_t begin, std::size_t end) {
-      for (std::size_t h = begin; h < end; ++h) {
-        if (poll(h - begin)) return;
-        mins[chunk] = std::min(mins[chunk], HexSj(mesh, h));
-      }
-    });
+  for (std::size_t b = 0; b < dirty.size(); ++b) {
+    if (!dirty[b]) continue;
     if (ctx.cancelled()) return cancelled();
-    fig.min_sj_after = *std::min_element(mins.begin(), mins.begin() + c2);
+    double m = 1.0;
+    for (std::size_t h = b * kBlock; h < std::min(nh, (b + 1) * kBlock); ++h) m = std::min(m, HexSj(mesh, h));
+    block_min[b] = m;
   }
+  fig.min_sj_after = *std::min_element(block_min.begin(), block_min.end());
   ctx.report("improve", 1.0, "done");
   return finish();
 }

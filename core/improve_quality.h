@@ -3,15 +3,17 @@
 // the stretch in their fixed face patterns; moving the nodes of the poor hexes to maximise the
 // minimum scaled Jacobian of their incident hexes repairs most of it.
 //
-// What moves: only nodes of hexes whose scaled Jacobian is below the target, and of those only
-// the free ones: not on the domain box
-// and with all incident hexes in one material. Nodes on the domain box or on a material
-// interface never move, so the boundary quads are unchanged and the per-material volumes
-// (sums of trilinear hex volumes, i.e. integrals over the unchanged boundary surfaces) stay
-// exact. A move is accepted only if the minimum scaled Jacobian of the node's incident hexes
-// does not decrease (and the smoothed minimum rises), and no hex that was at or above the
-// target falls below it: the mesh minimum never decreases and the count below the target
-// never grows. Memory: a byte per node plus the neighbourhood's own incidence.
+// What moves: only nodes of hexes whose scaled Jacobian is below the target. Of those, a node
+// inside one material and off the boundary moves freely; a node inside a planar patch of a
+// material interface or of a domain side (all its boundary quads on one axis plane) slides
+// within that plane; every other node (boundary edges and corners) stays put. So the boundary
+// quads stay on their planes and tile the same regions, and the per-material volumes (sums of
+// trilinear hex volumes = integrals over the unchanged boundary surfaces) stay exact. A move is
+// accepted only if the minimum scaled Jacobian of the node's incident hexes does not decrease
+// (and it or the smoothed minimum rises), and no hex that was at or above the target falls
+// below it: the mesh minimum never decreases and the count below the target
+// never grows. The worst hexes are raised first, in levels of 0.05 up to the target. Memory: a
+// byte per node plus the neighbourhood's own incidence. Deterministic (sequential sweeps).
 #pragma once
 
 #include <cstdint>
@@ -29,9 +31,16 @@ enum class ImproveMode {
 
 struct ImproveOptions {
   ImproveMode mode = ImproveMode::kBadElements;
-  // Hexes with a scaled Jacobian below it are worked on (their nodes are moved).
+  // Hexes with a scaled Jacobian below it are worked on (their nodes are moved). The work grows
+  // with the number of hexes below it: 0.35 costs the e-core example (2.9M hexes, 12,400 below
+  // 0.35, min 0.27) about half of BuildMesh's time and reaches 0.35; 0.4 reaches 0.40 there but
+  // costs about twice BuildMesh (57k hexes below); 0.5 reaches only ~0.39 there (137k below,
+  // held by the many hexes just under 0.5) and 0.495 on cubic base cells. Meshes whose minimum
+  // is already above the target (every model with cubic base cells: templates >= 0.476) cost
+  // one scaled-Jacobian pass.
   double target_min_sj = 0.35;
-  // Gauss-Seidel sweeps over the work nodes; stops earlier when a sweep changes nothing.
+  // Sweeps per level over the active work nodes (see improve_quality.cpp); a level ends earlier
+  // when a sweep gains nothing.
   int max_sweeps = 12;
   // Nodes inside a planar patch of a material interface or of a domain side (all their boundary
   // quads on one axis plane) may slide within that plane. Off: every boundary node stays put.
