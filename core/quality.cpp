@@ -177,20 +177,39 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
   // The nodes are taken in a few bands, each with its own small CSR, to bound the memory.
   // The corner counts of all nodes are taken once (one pass); each band then fills only its
   // own incidence in one more pass.
-  std::vector<std::uint32_t> corner_count(nn + 1, 0);
-  for (std::uint32_t v : mesh.hexes) ++corner_count[v + 1];
+  // The same pass notes which corner slots touch each band: nodes are numbered as the cells
+  // are built, so a band's hexes lie mostly in one stretch of the hex array, and each band
+  // scans only its stretch.
   constexpr std::size_t kBands = 8;
+  std::vector<std::uint32_t> corner_count(nn + 1, 0);
+  std::array<std::size_t, kBands> slot_begin, slot_end{};
+  slot_begin.fill(mesh.hexes.size());
+  std::array<std::size_t, kBands + 1> band_start{};
+  for (std::size_t band = 0; band <= kBands; ++band) band_start[band] = nn * band / kBands;
+  auto band_of = [&](std::uint32_t v) {
+    std::size_t band = static_cast<std::size_t>(std::uint64_t{v} * kBands / (nn ? nn : 1));
+    while (band + 1 < kBands && v >= band_start[band + 1]) ++band;
+    while (band > 0 && v < band_start[band]) --band;
+    return band;
+  };
+  for (std::size_t slot = 0; slot < mesh.hexes.size(); ++slot) {
+    const std::uint32_t v = mesh.hexes[slot];
+    ++corner_count[v + 1];
+    const std::size_t band = band_of(v);
+    slot_begin[band] = std::min(slot_begin[band], slot);
+    slot_end[band] = slot + 1;
+  }
   std::array<double, kBands> dev_part{};
   std::array<std::uint64_t, kBands> inner_part{};
   detail::ParallelTasks(kBands, nn >= 65536 ? 4 : 1, [&](std::size_t band) {
-    const std::size_t n0 = nn * band / kBands, n1 = nn * (band + 1) / kBands;
+    const std::size_t n0 = band_start[band], n1 = band_start[band + 1];
     std::vector<std::uint32_t> offset(corner_count.begin() + static_cast<std::ptrdiff_t>(n0),
                                       corner_count.begin() + static_cast<std::ptrdiff_t>(n1 + 1));
     offset[0] = 0;
     for (std::size_t n = 0; n + 1 < offset.size(); ++n) offset[n + 1] += offset[n];
     std::vector<std::uint32_t> incident(offset.back());
     std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
-    for (std::size_t slot = 0; slot < mesh.hexes.size(); ++slot) {
+    for (std::size_t slot = slot_begin[band]; slot < slot_end[band]; ++slot) {
       const std::uint32_t v = mesh.hexes[slot];
       if (v >= n0 && v < n1) incident[fill[v - n0]++] = static_cast<std::uint32_t>(slot);  // 8 h + corner
     }
