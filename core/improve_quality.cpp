@@ -561,21 +561,23 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
 
   lap("sweeps");
   // 6. Figures after: only hexes incident to a work node can have changed; the blocks that hold
-  // one are measured again, the others keep their minimum.
-  std::uint64_t below = 0;
+  // one are measured again, the others keep their minimum. Every hex below the target is in
+  // such a block (the others did not change and were at or above it).
   std::vector<char> dirty(block_min.size(), 0);
-  for (std::uint32_t h : nb.hexes) {
-    below += HexSj(mesh, h) < target;
-    dirty[h / kBlock] = 1;
-  }
-  fig.hexes_below_target_after = below;
+  for (std::uint32_t h : nb.hexes) dirty[h / kBlock] = 1;
+  std::uint64_t below = 0;
   for (std::size_t b = 0; b < dirty.size(); ++b) {
     if (!dirty[b]) continue;
-    if (ctx.cancelled()) return cancelled();
+    if ((b & 0xff) == 0 && ctx.cancelled()) return cancelled();
     double m = 1.0;
-    for (std::size_t h = b * kBlock; h < std::min(nh, (b + 1) * kBlock); ++h) m = std::min(m, HexSj(mesh, h));
+    for (std::size_t h = b * kBlock; h < std::min(nh, (b + 1) * kBlock); ++h) {
+      const double sj = HexSj(mesh, h);
+      m = std::min(m, sj);
+      below += sj < target;
+    }
     block_min[b] = m;
   }
+  fig.hexes_below_target_after = below;
   fig.min_sj_after = *std::min_element(block_min.begin(), block_min.end());
   ctx.report("improve", 1.0, "done");
   return finish();
