@@ -3,6 +3,8 @@ add_executable(hexmesh_cli
   main.cc
   commands.cc
   commands.h
+  connection.cc
+  connection.h
   exit_codes.h
   files.cc
   files.h

@@ -142,9 +142,15 @@ bool ProgressJson(const CommonOptions& common) { return common.progress == Progr
 
 RemoteOptions Remote(const CommonOptions& common) {
   RemoteOptions options;
-  options.server = common.server;
+  options.connection = common.connection;
   options.deadline_seconds = common.deadline_seconds;
   options.cancel = common.cancel;
+  if (!common.quiet) {
+    const std::string server = common.server;
+    options.warn = [server](const std::string& message) {
+      std::cerr << "hexmesh: warning: server " << server << ": " << message << std::endl;
+    };
+  }
   return options;
 }
 
@@ -198,6 +204,20 @@ class LocalDeadline {
   std::thread thread_;
 };
 
+// What to look at when a call could not get through or was refused.
+std::string Hint(grpc::StatusCode code, const Connection& connection) {
+  if (code == grpc::StatusCode::UNAVAILABLE) {
+    return connection.tls ? " (no server there, draining, or the TLS handshake failed: check --tls-ca, and "
+                            "--tls-cert/--tls-key if the server wants a client certificate)"
+                          : " (no server there, draining, or a TLS server: then pass --tls-ca FILE)";
+  }
+  if (code == grpc::StatusCode::UNAUTHENTICATED) {
+    return connection.token.empty() ? " (pass --auth-token-file FILE or set $HEXMESH_TOKEN)"
+                                    : " (the server refused the token of --auth-token-file / $HEXMESH_TOKEN)";
+  }
+  return "";
+}
+
 // A failed server call: 130 when Ctrl-C cancelled it, else 64 + its status code.
 int FailCall(const grpc::Status& status, const CommonOptions& common, const std::string& context) {
   if (Interrupted(common) && status.error_code() == grpc::StatusCode::CANCELLED) {
@@ -210,6 +230,7 @@ int FailCall(const grpc::Status& status, const CommonOptions& common, const std:
     if (!context.empty() && status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) message += context + ": ";
     message += status.error_message();
   }
+  message += Hint(status.error_code(), common.connection);
   return Fail(kExitCallBase + static_cast<int>(status.error_code()), message);
 }
 

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "client/connection.h"
+
 namespace hexmesh::cli {
 
 enum class ProgressMode {
@@ -18,7 +20,9 @@ struct CommonOptions {
   bool quiet = false;   // no progress or log lines on stderr
   int verbose = 0;      // 1: info log lines on stderr, 2: debug too
   const std::atomic<bool>* cancel = nullptr;  // raised by SIGINT / SIGTERM
-  std::string server;   // host:port of a hexmesh-server; "" = mesh in this process
+  std::string server;   // the gRPC target of hexmesh-server(s); "" = mesh in this process
+  ConnectionFlags connection_flags;  // --lb, --tls-*, --auth-token-file, as given
+  Connection connection;             // loaded from them by main() when server is set
   double deadline_seconds = 0.0;  // a server call's deadline, or a local run's; 0 = none
   ProgressMode progress = ProgressMode::kAuto;
 };

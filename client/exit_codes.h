@@ -36,6 +36,7 @@ inline constexpr const char* kExitCodesHelp =
     "  130  interrupted (Ctrl-C cancels a server call too)\n"
     "  64+N a call to the server (--server, $HEXMESH_SERVER) failed with gRPC status N, e.g.\n"
     "       67 INVALID_ARGUMENT, 68 DEADLINE_EXCEEDED, 72 RESOURCE_EXHAUSTED, 77 INTERNAL,\n"
-    "       78 UNAVAILABLE (server down or draining; `hexmesh health`: NOT_SERVING)\n";
+    "       78 UNAVAILABLE (server down or draining, or TLS mismatch; `hexmesh health`: NOT_SERVING),\n"
+    "       80 UNAUTHENTICATED (no or a wrong --auth-token-file / $HEXMESH_TOKEN)\n";
 
 }  // namespace hexmesh::cli

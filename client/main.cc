@@ -1,8 +1,9 @@
 // hexmesh: the command-line client. `hexmesh mesh` meshes a model file and writes
 // .msh / .vtu / .inp files and a quality report; `hexmesh recognize` writes the divided
 // rectangular model for editing; `hexmesh health` asks a server how it is. Meshing runs in
-// the process (--local) or on a hexmesh-server (--server HOST:PORT, or $HEXMESH_SERVER when
-// neither is given). See README.md and `hexmesh --help`.
+// the process (--local) or on hexmesh-server(s) (--server TARGET, or $HEXMESH_SERVER when
+// neither is given; --lb, TLS and token flags: client/connection.h). See README.md and
+// `hexmesh --help`.
 #include <csignal>
 #include <cstdlib>
 
@@ -52,9 +53,22 @@ int main(int argc, char** argv) {
 
   auto add_remote = [&](CLI::App* sub) {
     sub->add_option("--server", common.server,
-                    "Mesh on this hexmesh-server (HOST:PORT); default $HEXMESH_SERVER when set and --local not given");
+                    "Mesh on this hexmesh-server: HOST:PORT, several (ipv4:HOST:PORT,HOST:PORT) or dns:///NAME:PORT "
+                    "(a gRPC target); default $HEXMESH_SERVER when set and --local not given");
     sub->add_option("--deadline", common.deadline_seconds, "Give up after SECONDS, on a server or locally (exit 68)")
         ->check(CLI::PositiveNumber);
+    sub->add_option("--lb", common.connection_flags.lb,
+                    "How calls pick among the --server addresses: pick_first (the first that answers) or "
+                    "round_robin (each call the next)")
+        ->check(CLI::IsMember({"pick_first", "round_robin"}))
+        ->capture_default_str();
+    sub->add_option("--tls-ca", common.connection_flags.tls_ca,
+                    "TLS: trust servers whose certificate this CA (PEM) signed");
+    sub->add_option("--tls-cert", common.connection_flags.tls_cert,
+                    "TLS with a client certificate (PEM; for a server with --tls-client-ca); needs --tls-key");
+    sub->add_option("--tls-key", common.connection_flags.tls_key, "The private key (PEM) of --tls-cert");
+    sub->add_option("--auth-token-file", common.connection_flags.auth_token_file,
+                    "Send the bearer token in this file (trailing newline ignored); default $HEXMESH_TOKEN when set");
   };
   auto add_common = [&](CLI::App* sub) {
     sub->add_flag("--local", local, "Mesh in this process (the default without --server and $HEXMESH_SERVER)");
@@ -120,6 +134,14 @@ int main(int argc, char** argv) {
   if (*health_cmd && common.server.empty()) {
     std::cerr << "hexmesh: error: health needs a server: --server HOST:PORT or $HEXMESH_SERVER" << std::endl;
     return kExitUsage;
+  }
+  if (!common.server.empty()) {
+    std::string error;
+    if (!LoadConnection(common.server, common.connection_flags, std::getenv("HEXMESH_TOKEN"), &common.connection,
+                        &error)) {
+      std::cerr << "hexmesh: error: " << error << std::endl;
+      return kExitUsage;
+    }
   }
 
   InstallSignalHandlers();

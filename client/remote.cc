@@ -18,19 +18,18 @@
 namespace hexmesh::cli {
 namespace {
 
-std::shared_ptr<grpc::Channel> MakeChannel(const std::string& server) {
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(-1);  // chunks are at most MeshRequest.chunk_bytes (<= 64 MiB)
-  args.SetMaxSendMessageSize(-1);     // the server has its own --max-request-bytes
-  return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), args);
+using SystemTime = std::chrono::system_clock::time_point;
+
+// The end of all attempts of a call (max() = none).
+SystemTime Deadline(const RemoteOptions& options) {
+  if (options.deadline_seconds <= 0.0) return SystemTime::max();
+  return std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                                std::chrono::duration<double>(options.deadline_seconds));
 }
 
-void SetDeadline(grpc::ClientContext* context, const RemoteOptions& options) {
-  if (options.deadline_seconds > 0.0) {
-    context->set_deadline(std::chrono::system_clock::now() +
-                          std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                              std::chrono::duration<double>(options.deadline_seconds)));
-  }
+void Prepare(grpc::ClientContext* context, const RemoteOptions& options, SystemTime deadline) {
+  if (deadline != SystemTime::max()) context->set_deadline(deadline);
+  AddCredentials(options.connection, context);
 }
 
 // Cancels the call when the CLI's cancel flag rises (Ctrl-C), for as long as it lives.
@@ -70,13 +69,12 @@ grpc::Status Broken(const std::string& message) {
   return grpc::Status(grpc::StatusCode::INTERNAL, "invalid stream: " + message);
 }
 
-}  // namespace
-
-grpc::Status RemoteGenerate(const v1::MeshRequest& request, const RemoteOptions& options,
-                            const std::function<void(const v1::Progress&)>& progress, RemoteMesh* out) {
-  auto stub = v1::MeshService::NewStub(MakeChannel(options.server));
+// One Generate call. *started: a message came, so gRPC will not have retried the call.
+grpc::Status GenerateOnce(v1::MeshService::Stub* stub, const v1::MeshRequest& request, const RemoteOptions& options,
+                          SystemTime deadline, const std::function<void(const v1::Progress&)>& progress,
+                          RemoteMesh* out, bool* started) {
   grpc::ClientContext context;
-  SetDeadline(&context, options);
+  Prepare(&context, options, deadline);
   CancelWatch watch(&context, options.cancel);
   std::unique_ptr<grpc::ClientReader<v1::GenerateResponse>> reader = stub->Generate(&context, request);
 
@@ -86,6 +84,7 @@ grpc::Status RemoteGenerate(const v1::MeshRequest& request, const RemoteOptions&
   std::uint64_t items = 0, total = 0;
   v1::GenerateResponse event;
   while (reader->Read(&event)) {
+    *started = true;
     if (have_quality) {
       broken = Broken("a message after the quality report");
       break;
@@ -151,10 +150,34 @@ grpc::Status RemoteGenerate(const v1::MeshRequest& request, const RemoteOptions&
   return status;
 }
 
+}  // namespace
+
+grpc::Status RemoteGenerate(const v1::MeshRequest& request, const RemoteOptions& options,
+                            const std::function<void(const v1::Progress&)>& progress, RemoteMesh* out) {
+  // One channel for every attempt: its balancer knows which replicas are gone.
+  auto stub = v1::MeshService::NewStub(MakeChannel(options.connection));
+  const SystemTime deadline = Deadline(options);
+  for (int attempt = 1;; ++attempt) {
+    bool started = false;
+    grpc::Status status = GenerateOnce(stub.get(), request, options, deadline, progress, out, &started);
+    const bool cancelled = options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
+    if (status.error_code() != grpc::StatusCode::UNAVAILABLE || !started || attempt >= kStreamAttempts ||
+        cancelled || std::chrono::system_clock::now() >= deadline) {
+      return status;
+    }
+    if (options.warn) {
+      options.warn("UNAVAILABLE after the stream began (" + status.error_message() + "); retrying on a new call (" +
+                   std::to_string(attempt + 1) + " of " + std::to_string(kStreamAttempts) + ")");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100 << (attempt - 1)));
+  }
+}
+
 grpc::Status RemoteRecognize(const v1::MeshRequest& request, const RemoteOptions& options, v1::DividedModel* out) {
-  auto stub = v1::MeshService::NewStub(MakeChannel(options.server));
+  // Unary: the response is the whole answer, so gRPC's retry policy covers every failure.
+  auto stub = v1::MeshService::NewStub(MakeChannel(options.connection));
   grpc::ClientContext context;
-  SetDeadline(&context, options);
+  Prepare(&context, options, Deadline(options));
   CancelWatch watch(&context, options.cancel);
   return stub->Recognize(&context, request, out);
 }
@@ -173,9 +196,9 @@ grpc::Status RemoteHealth(const RemoteOptions& options, const std::string& servi
   grpc::Slice slice(request_bytes);
   grpc::ByteBuffer request(&slice, 1);
 
-  grpc::GenericStub stub(MakeChannel(options.server));
+  grpc::GenericStub stub(MakeChannel(options.connection));
   grpc::ClientContext context;
-  SetDeadline(&context, options);
+  Prepare(&context, options, Deadline(options));
   CancelWatch watch(&context, options.cancel);
   grpc::CompletionQueue cq;
   std::unique_ptr<grpc::GenericClientAsyncResponseReader> call =

@@ -6,9 +6,10 @@ set -euo pipefail
 
 PACKAGES=(
   cmake g++ make pkg-config
-  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler libssl-dev
   libeigen3-dev libspdlog-dev libgtest-dev libcli11-dev prometheus-cpp-dev
   python3-meshio python3-numpy gmsh python3-gmsh python3-grpcio python3-grpc-tools
+  openssl  # tests/server/security_test.py makes its CA and certificates with it
 )
 # The container test (deploy/test-container.sh): podman with runc, debootstrap for the base
 # image. Left out with HEXMESH_DEPS_NO_DEPLOY=1 (the image's own build stage does that).

@@ -1,7 +1,9 @@
 # hexmesh::server: the gRPC meshing service (hexmesh_server_lib) and the hexmesh-server
-# executable. Debian packages only: libgrpc++ (+ grpc++_reflection), spdlog, prometheus-cpp.
+# executable. Debian packages only: libgrpc++ (+ grpc++_reflection), spdlog, prometheus-cpp,
+# libssl (OpenSSL's libcrypto, for checking the TLS files).
 find_package(spdlog CONFIG REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(OpenSSL REQUIRED)  # libssl-dev: the TLS flags' files are checked before binding
 
 add_library(hexmesh_server_lib STATIC
   logging.cc
@@ -10,6 +12,8 @@ add_library(hexmesh_server_lib STATIC
   mesh_service.h
   metrics.cc
   metrics.h
+  security.cc
+  security.h
   server.cc
   server.h
   worker_pool.cc
@@ -18,7 +22,8 @@ add_library(hexmesh::server ALIAS hexmesh_server_lib)
 target_include_directories(hexmesh_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hexmesh_server_lib
   PUBLIC hexmesh::convert hexmesh::stream hexmesh::core hexmesh::proto gRPC::grpc++ Threads::Threads
-  PRIVATE gRPC::grpc++_reflection spdlog::spdlog prometheus-cpp::pull prometheus-cpp::core CLI11::CLI11)
+  PRIVATE gRPC::grpc++_reflection spdlog::spdlog prometheus-cpp::pull prometheus-cpp::core CLI11::CLI11
+          OpenSSL::Crypto)
 target_compile_features(hexmesh_server_lib PUBLIC cxx_std_17)
 hexmesh_warnings(hexmesh_server_lib)
 

@@ -12,6 +12,7 @@
 #include "core/pipeline.h"
 #include "server/logging.h"
 #include "server/metrics.h"
+#include "server/security.h"
 #include "server/worker_pool.h"
 #include "stream/mesh_stream.h"
 #include "stream/status_name.h"
@@ -411,16 +412,20 @@ void MeshServiceImpl::Finished(CallBase* call) {
   if (calls_.empty()) idle_.notify_all();
 }
 
-grpc::ServerWriteReactor<v1::GenerateResponse>* MeshServiceImpl::Generate(grpc::CallbackServerContext* context,
-                                                                         const v1::MeshRequest* request) {
-  auto* call = new GenerateCall(this, context, request);
+// Every call is admitted here, the one place: counted in flight, then refused with
+// UNAUTHENTICATED (no or a wrong token), UNAVAILABLE (draining) or RESOURCE_EXHAUSTED (no
+// free worker nor queue slot), else queued for a worker.
+template <typename Call>
+Call* MeshServiceImpl::Admit(Call* call, const grpc::CallbackServerContext& context) {
   Register(call);
   bool draining;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     draining = draining_;
   }
-  if (draining) {
+  if (grpc::Status auth = CheckToken(config_.auth_token, context); !auth.ok()) {
+    call->Reject(std::move(auth));
+  } else if (draining) {
     call->Reject(Draining());
   } else if (!pool_->TrySubmit([call] { call->Run(); })) {
     call->Reject(Busy(*pool_));
@@ -428,21 +433,14 @@ grpc::ServerWriteReactor<v1::GenerateResponse>* MeshServiceImpl::Generate(grpc::
   return call;
 }
 
+grpc::ServerWriteReactor<v1::GenerateResponse>* MeshServiceImpl::Generate(grpc::CallbackServerContext* context,
+                                                                         const v1::MeshRequest* request) {
+  return Admit(new GenerateCall(this, context, request), *context);
+}
+
 grpc::ServerUnaryReactor* MeshServiceImpl::Recognize(grpc::CallbackServerContext* context,
                                                      const v1::MeshRequest* request, v1::DividedModel* response) {
-  auto* call = new RecognizeCall(this, context, request, response);
-  Register(call);
-  bool draining;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    draining = draining_;
-  }
-  if (draining) {
-    call->Reject(Draining());
-  } else if (!pool_->TrySubmit([call] { call->Run(); })) {
-    call->Reject(Busy(*pool_));
-  }
-  return call;
+  return Admit(new RecognizeCall(this, context, request, response), *context);
 }
 
 void MeshServiceImpl::StartDraining() {

@@ -1,7 +1,8 @@
 // hexmesh.v1.MeshService on gRPC's callback API. The gRPC threads only accept calls and
 // move messages; meshing runs on the WorkerPool. Per call:
-//   accepted   -> counted in flight; RESOURCE_EXHAUSTED at once when the pool and its queue
-//                 are full, UNAVAILABLE while the server drains;
+//   accepted   -> counted in flight; UNAUTHENTICATED without the token (when the server has
+//                 one), UNAVAILABLE while the server drains, RESOURCE_EXHAUSTED at once when
+//                 the pool and its queue are full (all in Admit, the one place);
 //   queued     -> "queued" progress events every half second;
 //   working    -> the core's progress events (coalesced, refreshed at least every half
 //                 second), the client's cancel or deadline raising the RunContext cancel flag;
@@ -16,6 +17,7 @@
 #include <cstdint>
 #include <mutex>
 #include <set>
+#include <string>
 
 #include <grpcpp/grpcpp.h>
 
@@ -29,6 +31,7 @@ class CallBase;
 
 struct ServiceConfig {
   std::uint64_t max_elements = 0;  // GenerateOptions.max_elements_cap; 0 = only the request's budget
+  std::string auth_token;          // "" = none; else calls need "authorization: Bearer <token>"
 };
 
 // The name of a status code ("OK", "INVALID_ARGUMENT", ...), as logged and in metrics.
@@ -61,6 +64,10 @@ class MeshServiceImpl final : public v1::MeshService::CallbackService {
   void Finished(CallBase* call);  // logs, counts, unregisters
 
  private:
+  // Registers the call, then rejects it (token, draining, busy) or submits it to the pool.
+  template <typename Call>
+  Call* Admit(Call* call, const grpc::CallbackServerContext& context);
+
   ServiceConfig config_;
   WorkerPool* pool_;
   Metrics* metrics_;

@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
@@ -86,6 +87,26 @@ int ParseServerOptions(int argc, char** argv, ServerOptions* options) {
                  "After SIGTERM/SIGINT, how long calls in flight may finish before they are cancelled")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--tls-cert", options->tls_cert, "Serve TLS with this certificate chain (PEM); needs --tls-key");
+  app.add_option("--tls-key", options->tls_key, "The private key (PEM) of --tls-cert");
+  app.add_option("--tls-client-ca", options->tls_client_ca,
+                 "Mutual TLS: require client certificates signed by this CA (PEM)");
+  app.add_option("--auth-token-file", options->auth_token_file,
+                 "MeshService calls need 'authorization: Bearer <token>' metadata with the token in this file "
+                 "(trailing newline ignored), else UNAUTHENTICATED; health needs none");
+  app.add_option("--health-listen", options->health_listen,
+                 "Also serve grpc.health.v1 alone, plaintext and without a token, on host:port (for "
+                 "probes of a TLS server)");
+  app.add_option("--max-connection-age-seconds", options->max_connection_age_seconds,
+                 "Close each client connection after about this long (GOAWAY), so clients re-resolve and spread "
+                 "over new replicas; 0 = never")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-connection-age-grace-seconds", options->max_connection_age_grace_seconds,
+                 "How long calls in flight on a connection closed for its age may still run; at least the longest "
+                 "call")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.footer("\nExit status: 0 after a clean shutdown (SIGTERM or SIGINT), 1 when the server cannot start, "
              "2 on a usage error.");
   try {
@@ -109,6 +130,32 @@ int ParseServerOptions(int argc, char** argv, ServerOptions* options) {
   }
   if (options->listen.find(':') == std::string::npos) {
     std::cerr << "hexmesh-server: error: --listen " << options->listen << ": expected host:port" << std::endl;
+    return 2;
+  }
+  if (!options->health_listen.empty() && options->health_listen.find(':') == std::string::npos) {
+    std::cerr << "hexmesh-server: error: --health-listen " << options->health_listen << ": expected host:port"
+              << std::endl;
+    return 2;
+  }
+  const auto ends_with_port_0 = [](const std::string& a) { return a.size() >= 2 && a.compare(a.size() - 2, 2, ":0") == 0; };
+  if (!options->health_listen.empty() && options->health_listen == options->listen &&
+      !ends_with_port_0(options->listen)) {
+    std::cerr << "hexmesh-server: error: --health-listen " << options->health_listen << ": the same as --listen"
+              << std::endl;
+    return 2;
+  }
+  constexpr double kMaxAgeSeconds = INT_MAX / 1000.0;  // gRPC takes milliseconds as an int
+  if (options->max_connection_age_seconds > kMaxAgeSeconds ||
+      options->max_connection_age_grace_seconds > kMaxAgeSeconds) {
+    std::cerr << "hexmesh-server: error: --max-connection-age-seconds and --max-connection-age-grace-seconds must "
+                 "be at most "
+              << static_cast<int>(kMaxAgeSeconds) << std::endl;
+    return 2;
+  }
+  std::string error;
+  if (!LoadSecurity(options->tls_cert, options->tls_key, options->tls_client_ca, options->auth_token_file,
+                    &options->security, &error)) {
+    std::cerr << "hexmesh-server: error: " << error << std::endl;
     return 2;
   }
   return -1;
@@ -140,30 +187,69 @@ int RunServer(const ServerOptions& options) {
   WorkerPool pool(workers, queued);
   ServiceConfig config;
   config.max_elements = options.max_elements;
+  config.auth_token = options.security.token;
   MeshServiceImpl service(config, &pool, &metrics);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(options.listen, MakeServerCredentials(options.security), &port);
   builder.RegisterService(&service);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_request_bytes));
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);  // a port in use is an error, not shared
+  if (options.max_connection_age_seconds > 0.0) {
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS,
+                               static_cast<int>(options.max_connection_age_seconds * 1000.0));
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
+                               static_cast<int>(options.max_connection_age_grace_seconds * 1000.0));
+  }
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
-    Log(Level::kError, "cannot listen", {{"address", options.listen}});
-    std::fprintf(stderr, "hexmesh-server: error: cannot listen on %s\n", options.listen.c_str());
+    const bool tls = !options.security.cert_pem.empty();
+    Log(Level::kError, "cannot listen", {{"address", options.listen}, {"tls", tls ? "on" : "off"}});
+    std::fprintf(stderr, "hexmesh-server: error: cannot listen on %s%s\n", options.listen.c_str(),
+                 tls ? " (in use, or gRPC rejected --tls-cert / --tls-key: do they match?)" : "");
     return 1;
   }
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  health->SetServingStatus(true);
-  health->SetServingStatus(kServiceName, true);
+  // Probes: the same statuses on the main port and on the plaintext health-only port.
+  std::unique_ptr<grpc::Server> health_server;
+  int health_port = 0;
+  if (!options.health_listen.empty()) {
+    grpc::ServerBuilder health_builder;
+    health_builder.AddListeningPort(options.health_listen, grpc::InsecureServerCredentials(), &health_port);
+    health_builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+    health_server = health_builder.BuildAndStart();
+    if (!health_server || health_port == 0) {
+      Log(Level::kError, "cannot listen", {{"address", options.health_listen}});
+      std::fprintf(stderr, "hexmesh-server: error: cannot listen on --health-listen %s\n",
+                   options.health_listen.c_str());
+      server->Shutdown();
+      return 1;
+    }
+  }
+  std::vector<grpc::HealthCheckServiceInterface*> healths = {server->GetHealthCheckService()};
+  if (health_server) healths.push_back(health_server->GetHealthCheckService());
+  auto set_serving = [&healths](bool serving) {
+    for (grpc::HealthCheckServiceInterface* health : healths) {
+      health->SetServingStatus(kServiceName, serving);
+      health->SetServingStatus(serving);
+    }
+  };
+  set_serving(true);
 
   const std::string bound = BoundAddress(options.listen, port);
+  if (health_server) {
+    const std::string health_bound = BoundAddress(options.health_listen, health_port);
+    Log(Level::kInfo, "health", {{"address", health_bound}});
+    std::printf("health on %s\n", health_bound.c_str());
+  }
   Log(Level::kInfo, "listening",
       {{"address", bound}, {"workers", workers}, {"queue", queued}, {"max_elements", options.max_elements},
-       {"max_request_bytes", options.max_request_bytes}});
+       {"max_request_bytes", options.max_request_bytes},
+       {"tls", options.security.cert_pem.empty() ? "off" : options.security.client_ca_pem.empty() ? "on" : "mutual"},
+       {"token", options.security.token.empty() ? "off" : "on"},
+       {"max_connection_age_seconds", options.max_connection_age_seconds}});
   std::printf("listening on %s\n", bound.c_str());
   std::fflush(stdout);
 
@@ -207,8 +293,7 @@ int RunServer(const ServerOptions& options) {
   }
 
   // Drain.
-  health->SetServingStatus(kServiceName, false);
-  health->SetServingStatus(false);
+  set_serving(false);
   service.StartDraining();
   Log(Level::kInfo, "draining",
       {{"signal", first == SIGINT ? "SIGINT" : "SIGTERM"}, {"in_flight", service.in_flight()},
@@ -221,8 +306,10 @@ int RunServer(const ServerOptions& options) {
     service.CancelAll();
   }
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  if (health_server) health_server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   pool.Shutdown();
   server->Wait();
+  if (health_server) health_server->Wait();
   stop_heartbeat.store(true);
   heartbeat.join();
   pthread_kill(signal_thread.native_handle(), SIGUSR1);

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "server/security.h"
+
 namespace hexmesh::server {
 
 struct ServerOptions {
@@ -16,6 +18,15 @@ struct ServerOptions {
   std::string log_level = "info";
   bool log_json = false;
   double grace_seconds = 30.0;             // how long calls in flight may finish after SIGTERM
+  // Transport security and auth (server/security.h); the files are read by
+  // ParseServerOptions into `security`, before anything binds.
+  std::string tls_cert, tls_key, tls_client_ca, auth_token_file;
+  SecurityConfig security;
+  std::string health_listen;               // "" = none; else a plaintext port serving only health
+  // Connections are closed (GOAWAY) after this age, so clients re-resolve and spread over
+  // new replicas; calls in flight then get the grace to finish. 0 = never.
+  double max_connection_age_seconds = 300.0;
+  double max_connection_age_grace_seconds = 600.0;
 };
 
 // Parses the command line. Returns -1 to go on, or the exit code (0 for --help, 2 usage).

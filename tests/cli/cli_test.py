@@ -24,6 +24,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 MODELS = os.path.join(HERE, "models")
 VERIFY = os.path.join(REPO, "tests", "tools", "verify_mesh.py")
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
+from cli_runner import run_cli  # noqa: E402
 
 EX_DATAERR, EX_BUDGET, EX_IOERR = 65, 72, 74
 
@@ -48,14 +51,7 @@ class Case:
         return os.path.join(self.work, name)
 
     def run(self, args, timeout=600):
-        t0 = time.time()
-        r = subprocess.run([self.cli, *args], capture_output=True, text=True, timeout=timeout,
-                           stdin=subprocess.DEVNULL)
-        r.seconds = time.time() - t0
-        print(f"$ hexmesh {' '.join(args)}\n  -> exit {r.returncode} in {r.seconds:.1f} s", flush=True)
-        if r.stderr.strip():
-            print("  stderr: " + r.stderr.strip().replace("\n", "\n          "), flush=True)
-        return r
+        return run_cli(self.cli, args, timeout=timeout)
 
     def write_json(self, name, data):
         p = self.path(name)

@@ -18,3 +18,22 @@ foreach(case IN ITEMS
             ${case})
   set_tests_properties(server.e2e.${case} PROPERTIES TIMEOUT 180 LABELS server)
 endforeach()
+
+# TLS, mutual TLS and bearer tokens (security_test.py: certificates made with /usr/bin/openssl
+# at test time) and balancing over replicas (replicas_test.py: 3 servers, round_robin, one
+# SIGKILLed mid-run, max connection age); both use server_test.py's harness.
+foreach(file_case IN ITEMS
+    security:tls security:mtls security:token security:budgets_with_auth security:health_listen
+    security:bad_flags
+    replicas:round_robin replicas:kill_replica replicas:max_connection_age)
+  string(REPLACE ":" ";" parts ${file_case})
+  list(GET parts 0 file)
+  list(GET parts 1 case)
+  add_test(NAME server.${file}.${case}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/${file}_test.py
+            --cli $<TARGET_FILE:hexmesh_cli>
+            --server $<TARGET_FILE:hexmesh_server>
+            --work ${CMAKE_CURRENT_BINARY_DIR}/work/${file}.${case}
+            ${case})
+  set_tests_properties(server.${file}.${case} PROPERTIES TIMEOUT 300 LABELS server)
+endforeach()

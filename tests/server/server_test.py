@@ -27,6 +27,9 @@ import urllib.request
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 PROTO = os.path.join(REPO, "proto")
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
+from cli_runner import run_cli  # noqa: E402
 
 EX_DATAERR, EX_BUDGET = 65, 72
 CALL = 64  # + the gRPC status code
@@ -82,10 +85,11 @@ class Server:
                                      stdin=subprocess.DEVNULL)
         self.addr = None
         self.metrics = None
+        self.health = None  # --health-listen's bound address
         lines = []
         got = threading.Event()
 
-        def read_stdout():  # "metrics on ADDR", "listening on ADDR"
+        def read_stdout():  # "metrics on ADDR", "health on ADDR", "listening on ADDR"
             for line in self.proc.stdout:
                 lines.append(line)
                 if line.startswith("listening on "):
@@ -97,6 +101,8 @@ class Server:
         for line in list(lines):
             if line.startswith("metrics on "):
                 self.metrics = line.split()[-1]
+            if line.startswith("health on "):
+                self.health = line.split()[-1]
             if line.startswith("listening on "):
                 self.addr = line.split()[-1]
         if self.addr is None:
@@ -165,15 +171,7 @@ class Case:
         return s
 
     def run(self, args, timeout=120, env=None, quiet=False):
-        t0 = time.time()
-        r = subprocess.run([self.cli, *args], capture_output=True, text=True, timeout=timeout,
-                           stdin=subprocess.DEVNULL, env=env)
-        r.seconds = time.time() - t0
-        if not quiet:
-            print(f"$ hexmesh {' '.join(args)}\n  -> exit {r.returncode} in {r.seconds:.2f} s", flush=True)
-            if r.stderr.strip():
-                print("  stderr: " + r.stderr.strip()[-2000:].replace("\n", "\n          "), flush=True)
-        return r
+        return run_cli(self.cli, args, timeout=timeout, env=env, quiet=quiet, stderr_tail=2000, digits=2)
 
     def start(self, args):
         """A CLI process in the background, stderr piped (for --progress json)."""
@@ -575,7 +573,9 @@ def case_sigterm(c):
     log = s.log()
     c.check("draining" in log and "stopped" in log, f"server log: {log[-2000:]}")
     statuses = [call_status_of(line) for line in s.call_lines()]
-    c.check(statuses.count("OK") == 1 and statuses.count("UNAVAILABLE") == 1, f"calls: {statuses}")
+    # The CLI's retry policy (client/connection.h) tries UNAVAILABLE 5 times in all: with one
+    # address, every attempt reaches the draining server.
+    c.check(statuses.count("OK") == 1 and statuses.count("UNAVAILABLE") == 5, f"calls: {statuses}")
 
 
 def hex_volumes(np, xyz, hexes):
@@ -782,6 +782,13 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("case", choices=sorted(CASES))
     args = ap.parse_args()
+    run_case(args, CASES[args.case])
+
+
+def run_case(args, fn):
+    """Runs one case in a clean work folder (args.cli, args.server, args.work), stops its
+    servers, prints the tally and exits 1 when a check failed. Shared by the other e2e files."""
+    threading.current_thread().name = "main"
     os.makedirs(args.work, exist_ok=True)
     for f in os.listdir(args.work):
         p = os.path.join(args.work, f)
@@ -790,7 +797,7 @@ def main():
     c = Case(args)
     t0 = time.time()
     try:
-        CASES[args.case](c)
+        fn(c)
     except Exception as e:  # noqa: BLE001 - report, clean up, fail
         import traceback
         traceback.print_exc()
@@ -802,5 +809,4 @@ def main():
 
 
 if __name__ == "__main__":
-    threading.current_thread().name = "main"
     main()
