@@ -2,6 +2,7 @@
 // surface per boundary tag.
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <set>
 #include <string>
 
@@ -78,24 +79,30 @@ Status WriteAbaqusInp(std::ostream& out, const HexMesh& mesh) {
   b.Char('\n');
 
   b.Text("*NODE\n");
-  for (std::size_t i = 0; i < mesh.node_count(); ++i) {
-    b.UInt(i + 1);
+  const double* xyz = mesh.xyz.data();
+  b.FormatItems(mesh.node_count(), 21 + 3 * 26 + 1, [xyz](std::size_t i, char* p) {
+    p = std::to_chars(p, p + 20, std::uint64_t{i} + 1).ptr;
     for (int a = 0; a < 3; ++a) {
-      b.Text(", ");
-      b.Double(mesh.xyz[3 * i + a]);
+      *p++ = ',';
+      *p++ = ' ';
+      p = std::to_chars(p, p + 24, xyz[3 * i + a]).ptr;
     }
-    b.Char('\n');
-  }
+    *p++ = '\n';
+    return p;
+  });
 
   b.Text("*ELEMENT, TYPE=C3D8\n");
-  for (std::size_t h = 0; h < mesh.hex_count(); ++h) {
-    b.UInt(h + 1);
+  const std::uint32_t* hexes = mesh.hexes.data();
+  b.FormatItems(mesh.hex_count(), 9 * 22 + 1, [hexes](std::size_t h, char* p) {
+    p = std::to_chars(p, p + 20, std::uint64_t{h} + 1).ptr;
     for (int c = 0; c < 8; ++c) {
-      b.Text(", ");
-      b.UInt(std::uint64_t{mesh.hexes[8 * h + c]} + 1);
+      *p++ = ',';
+      *p++ = ' ';
+      p = std::to_chars(p, p + 20, std::uint64_t{hexes[8 * h + c]} + 1).ptr;
     }
-    b.Char('\n');
-  }
+    *p++ = '\n';
+    return p;
+  });
 
   std::set<std::string> taken;
   for (std::size_t r = 0; r < mesh.regions.size(); ++r) {

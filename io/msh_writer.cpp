@@ -1,6 +1,7 @@
 // Gmsh MSH 4.1 writer, ASCII and binary (host byte order, data size 8).
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -136,15 +137,25 @@ void WriteElementBlock(MshOut& o, int dim, int entity, int type, const Groups& g
   o.Size(groups.size(g));
   o.Eol();
   const std::uint32_t* e = groups.data(g);
-  for (std::size_t i = 0; i < groups.size(g); ++i) {
-    o.Size(tag_offset + e[i] + 1);
+  if (o.binary()) {
+    for (std::size_t i = 0; i < groups.size(g); ++i) {
+      o.Size(tag_offset + e[i] + 1);
+      const std::uint32_t* n = &conn[static_cast<std::size_t>(e[i]) * per];
+      for (int c = 0; c < per; ++c) o.Size(std::uint64_t{n[c]} + 1);
+    }
+    return;
+  }
+  // "tag n1 ... n8\n": at most 21 bytes a number.
+  o.buf().FormatItems(groups.size(g), 21 * (per + 1), [&](std::size_t i, char* p) {
+    p = std::to_chars(p, p + 21, tag_offset + e[i] + 1).ptr;
     const std::uint32_t* n = &conn[static_cast<std::size_t>(e[i]) * per];
     for (int c = 0; c < per; ++c) {
-      o.Sep();
-      o.Size(std::uint64_t{n[c]} + 1);
+      *p++ = ' ';
+      p = std::to_chars(p, p + 20, std::uint64_t{n[c]} + 1).ptr;
     }
-    o.Eol();
-  }
+    *p++ = '\n';
+    return p;
+  });
 }
 
 }  // namespace
@@ -233,18 +244,20 @@ Status WriteMsh(std::ostream& out, const HexMesh& mesh, MshEncoding encoding) {
       }
       b.Bytes(mesh.xyz.data(), mesh.xyz.size() * sizeof(double));
     } else {
-      for (std::size_t i = 0; i < nodes; ++i) {
-        b.UInt(i + 1);
-        b.Char('\n');
-      }
-      for (std::size_t i = 0; i < nodes; ++i) {
-        b.Double(mesh.xyz[3 * i]);
-        b.Char(' ');
-        b.Double(mesh.xyz[3 * i + 1]);
-        b.Char(' ');
-        b.Double(mesh.xyz[3 * i + 2]);
-        b.Char('\n');
-      }
+      b.FormatItems(nodes, 21, [](std::size_t i, char* p) {
+        p = std::to_chars(p, p + 20, std::uint64_t{i} + 1).ptr;
+        *p++ = '\n';
+        return p;
+      });
+      // The shortest form that reads back to the same double: at most 24 bytes each.
+      const double* xyz = mesh.xyz.data();
+      b.FormatItems(nodes, 3 * 25, [xyz](std::size_t i, char* p) {
+        for (int a = 0; a < 3; ++a) {
+          p = std::to_chars(p, p + 24, xyz[3 * i + a]).ptr;
+          *p++ = a < 2 ? ' ' : '\n';
+        }
+        return p;
+      });
     }
   }
   o.EndSection("Nodes");

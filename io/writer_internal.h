@@ -3,6 +3,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <algorithm>
+#include <charconv>
 #include <cstring>
 #include <ostream>
 #include <string>
@@ -10,6 +12,7 @@
 #include <vector>
 
 #include "core/hex_mesh.h"
+#include "core/parallel.h"
 #include "core/result.h"
 
 namespace hexmesh::io::internal {
@@ -33,6 +36,34 @@ class OutBuffer {
   void Raw(const T& v) {
     Bytes(&v, sizeof v);
   }
+  // Formats items [0, n) as text, in order: format(i, p) writes item i at p (at most
+  // max_bytes) and returns the end. Blocks of items are formatted on up to two threads into
+  // their own buffers (a few MB at a time), then appended in order, so the bytes are the
+  // same as a serial loop's. ASCII writing is mostly number formatting, which this halves.
+  template <class Format>
+  void FormatItems(std::size_t n, std::size_t max_bytes, Format&& format) {
+    constexpr std::size_t kBlock = 32768;
+    constexpr int kWorkers = 2;
+    if (n < 2 * kBlock) {
+      for (std::size_t i = 0; i < n; ++i) {
+        char* p = Room(max_bytes);
+        used_ += static_cast<std::size_t>(format(i, p) - p);
+      }
+      return;
+    }
+    std::vector<std::vector<char>> blocks(kWorkers, std::vector<char>(kBlock * max_bytes));
+    std::vector<std::size_t> sizes(kWorkers);
+    for (std::size_t first = 0; first < n; first += kWorkers * kBlock) {
+      detail::ParallelTasks(kWorkers, kWorkers, [&](std::size_t w) {
+        const std::size_t b = std::min(n, first + w * kBlock), e = std::min(n, b + kBlock);
+        char* p = blocks[w].data();
+        for (std::size_t i = b; i < e; ++i) p = format(i, p);
+        sizes[w] = static_cast<std::size_t>(p - blocks[w].data());
+      });
+      for (int w = 0; w < kWorkers; ++w) Bytes(blocks[w].data(), sizes[w]);
+    }
+  }
+
   // Flushes into the stream; an error if the stream has failed at any point.
   Status Finish();
 
