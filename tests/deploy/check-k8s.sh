@@ -186,4 +186,23 @@ make_case short_grace 'policy: terminationGracePeriodSeconds 30 <' \
   "$(deployment_patch '  template:
     spec:
       terminationGracePeriodSeconds: 30')"
+make_case tls_probe_on_grpc_port 'policy: livenessProbe is a plaintext gRPC probe on the TLS port' \
+  "$(deployment_patch '  template:
+    spec:
+      containers:
+        - name: hexmesh-server
+          args: [--listen, 0.0.0.0:50051, --max-concurrent, "2", --max-elements, "5000000",
+                 --grace-seconds, "120", --tls-cert, /etc/hexmesh/tls/tls.crt,
+                 --tls-key, /etc/hexmesh/tls/tls.key]
+          livenessProbe:
+            grpc:
+              port: 50051')"
+make_case token_secret_optional 'policy: --auth-token-file reads Secret volume auth, which is optional' \
+  "$(deployment_patch '  template:
+    spec:
+      containers:
+        - name: hexmesh-server
+          args: [--listen, 0.0.0.0:50051, --max-concurrent, "2", --max-elements, "5000000",
+                 --grace-seconds, "120", --health-listen, 0.0.0.0:8081,
+                 --auth-token-file, /etc/hexmesh/auth/token]')"
 exit $status

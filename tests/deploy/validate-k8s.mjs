@@ -145,12 +145,8 @@ function checkPolicy() {
   need(sc.privileged !== true, "privileged");
   need(pod.automountServiceAccountToken === false, "service account token mounted");
 
-  // Ports and probes: native gRPC health on the gRPC port.
   const grpcPort = (c.ports ?? []).find((p) => p.name === "grpc")?.containerPort;
   need(grpcPort, "no container port named grpc");
-  for (const probe of ["livenessProbe", "readinessProbe"]) {
-    need(c[probe]?.grpc?.port === grpcPort, `${probe} is not a gRPC probe on port ${grpcPort}`);
-  }
 
   // Flags: every $(VAR) in args comes from the ConfigMap the pods load.
   const cmVars = cm.data ?? {};
@@ -170,6 +166,35 @@ function checkPolicy() {
     return m ? cmVars[m[1]] : v;
   };
   need(String(flag("--listen") ?? "").endsWith(`:${grpcPort}`), `--listen is not on port ${grpcPort}`);
+
+  // Probes: native gRPC health, on the gRPC port or on the plaintext --health-listen port
+  // (named "health"). The kubelet's gRPC probes speak plaintext only, so with TLS on the
+  // gRPC port they must use the health port.
+  const healthPort = (c.ports ?? []).find((p) => p.name === "health")?.containerPort;
+  const healthListen = flag("--health-listen");
+  if (healthListen !== undefined) {
+    need(healthPort && String(healthListen).endsWith(`:${healthPort}`),
+      `--health-listen ${healthListen} is not on the container port named health`);
+  }
+  const probePorts = [grpcPort, ...(healthListen !== undefined && healthPort ? [healthPort] : [])];
+  const tls = args.includes("--tls-cert");
+  for (const probe of ["livenessProbe", "readinessProbe"]) {
+    const port = c[probe]?.grpc?.port;
+    need(probePorts.includes(port), `${probe} is not a gRPC probe on port ${probePorts.join(" or ")}`);
+    need(!(tls && port === grpcPort),
+      `${probe} is a plaintext gRPC probe on the TLS port ${grpcPort}: use the --health-listen port`);
+  }
+
+  // Files the flags read lie in a mounted volume, and a Secret they read is not optional
+  // (a pod without it would exit 2 at once).
+  for (const f of ["--tls-cert", "--tls-key", "--tls-client-ca", "--auth-token-file"]) {
+    const file = flag(f);
+    if (file === undefined) continue;
+    const m = (c.volumeMounts ?? []).find((vm) => String(file).startsWith(vm.mountPath.replace(/\/?$/, "/")));
+    need(m, `${f} ${file} is in no mounted volume`);
+    const vol = m && (pod.volumes ?? []).find((v) => v.name === m.name);
+    if (vol?.secret) need(vol.secret.optional !== true, `${f} reads Secret volume ${vol.name}, which is optional`);
+  }
 
   // Drain: terminationGracePeriodSeconds covers the preStop pause and the server's grace.
   const grace = Number(flag("--grace-seconds") ?? 30);

@@ -68,7 +68,17 @@ spec:
             - --log-level
             - $(HEXMESH_LOG_LEVEL)
             - --log-json
-            # Pending in the server (see README.md, "Deployment"); once it has them:
+            # Connections close after this age (GOAWAY), so clients re-resolve the headless
+            # Service and spread over pods added since; calls in flight get the grace.
+            - --max-connection-age-seconds
+            - $(HEXMESH_MAX_CONNECTION_AGE_SECONDS)
+            - --max-connection-age-grace-seconds
+            - $(HEXMESH_MAX_CONNECTION_AGE_GRACE_SECONDS)
+            # Plaintext grpc.health.v1 only, no token: the kubelet's gRPC probes speak
+            # plaintext, so they stay on this port when 50051 serves TLS.
+            - --health-listen
+            - 0.0.0.0:8081
+            # TLS and the token (the example overlay turns them on; README.md, "TLS and tokens"):
             #   --tls-cert /etc/hexmesh/tls/tls.crt --tls-key /etc/hexmesh/tls/tls.key
             #   --tls-client-ca /etc/hexmesh/tls/ca.crt   (mutual TLS)
             #   --auth-token-file /etc/hexmesh/auth/token
@@ -82,6 +92,9 @@ spec:
             - name: metrics
               containerPort: 9090
               protocol: TCP
+            - name: health
+              containerPort: 8081
+              protocol: TCP
           resources:
             requests:
               cpu: "2"
@@ -90,23 +103,23 @@ spec:
             limits:
               memory: 2560Mi
               ephemeral-storage: 256Mi
-          # grpc.health.v1: "" is the whole server, hexmesh.v1.MeshService the meshing
-          # service; both turn NOT_SERVING when the server drains. Health is answered on
-          # gRPC's own threads, so a pod busy meshing still answers.
+          # grpc.health.v1 on the plaintext health port: "" is the whole server,
+          # hexmesh.v1.MeshService the meshing service; both turn NOT_SERVING when the server
+          # drains. Health is answered on gRPC's own threads, so a pod busy meshing still answers.
           startupProbe:
             grpc:
-              port: 50051
+              port: 8081
             periodSeconds: 1
             failureThreshold: 30
           livenessProbe:
             grpc:
-              port: 50051
+              port: 8081
             periodSeconds: 10
             timeoutSeconds: 5
             failureThreshold: 3
           readinessProbe:
             grpc:
-              port: 50051
+              port: 8081
               service: hexmesh.v1.MeshService
             periodSeconds: 5
             timeoutSeconds: 3
@@ -141,7 +154,8 @@ spec:
             sizeLimit: 64Mi
         # TLS material (kubernetes.io/tls: tls.crt, tls.key, plus ca.crt for mutual TLS) and
         # the bearer token, made outside the repository (README.md, "Deployment"). Optional
-        # until the server reads them.
+        # here, where no flag reads them; an overlay that passes --tls-* or --auth-token-file
+        # makes them required (a pod would otherwise start without them and exit 2).
         - name: tls
           secret:
             secretName: hexmesh-tls

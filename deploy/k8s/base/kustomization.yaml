@@ -27,3 +27,6 @@ configMapGenerator:
       - HEXMESH_MAX_REQUEST_BYTES=67108864
       - HEXMESH_GRACE_SECONDS=120
       - HEXMESH_LOG_LEVEL=info
+      # 5 minutes; the grace is at least the longest call (HEXMESH_GRACE_SECONDS' 120 s).
+      - HEXMESH_MAX_CONNECTION_AGE_SECONDS=300
+      - HEXMESH_MAX_CONNECTION_AGE_GRACE_SECONDS=150
