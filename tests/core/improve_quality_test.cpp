@@ -79,6 +79,8 @@ std::vector<StretchedCase> StretchedCases() {
     m.density.bubbles = {{{22, 20, 17}, 9, 3.4}};
     out.push_back({"gap between two blocks", m});
   }
+  // The e-core example without its vertex bubbles (260k hexes): 6 mm gaps beside ~12 mm cells.
+  out.push_back({"e-core 1.9:1", testing::ECoreModel(false)});
   return out;
 }
 
