@@ -79,6 +79,7 @@ bool CheckPem(const std::string& cert_file, const std::string& key_file, const s
 
 bool LoadSecurity(const std::string& cert_file, const std::string& key_file, const std::string& client_ca_file,
                   const std::string& token_file, SecurityConfig* config, std::string* error) {
+  *config = SecurityConfig{};
   if (!cert_file.empty() && key_file.empty()) {
     *error = "--tls-cert " + cert_file + " needs --tls-key FILE (the certificate's private key)";
     return false;

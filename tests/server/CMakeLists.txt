@@ -1,4 +1,5 @@
-# Tests of the meshing service: unit tests (stream/, the worker pool)
+# Tests of the meshing service: unit tests (stream/, the worker pool; security_unit_test.cc:
+# the token compare and the TLS/token files)
 # and end-to-end tests that start real hexmesh-server processes on free loopback ports and
 # drive them with the `hexmesh` CLI and a Python client (server_test.py, one ctest test per
 # case, label "server").
@@ -6,6 +7,10 @@ add_executable(hexmesh_server_tests server_unit_test.cc)
 target_link_libraries(hexmesh_server_tests PRIVATE hexmesh::server hexmesh::stream hexmesh::convert GTest::gtest_main)
 hexmesh_warnings(hexmesh_server_tests)
 gtest_discover_tests(hexmesh_server_tests TEST_PREFIX "server." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+add_executable(hexmesh_security_tests security_unit_test.cc)
+target_link_libraries(hexmesh_security_tests PRIVATE hexmesh::server hexmesh::stream GTest::gtest_main)
+hexmesh_warnings(hexmesh_security_tests)
+gtest_discover_tests(hexmesh_security_tests TEST_PREFIX "server." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 
 foreach(case IN ITEMS
     remote_equals_local big_mesh concurrent cancel deadline invalid_argument
