@@ -51,6 +51,11 @@ bool LoadConnection(const std::string& target, const ConnectionFlags& flags, con
                     Connection* connection, std::string* error) {
   connection->target = target;
   connection->lb = flags.lb;
+  if (target.find(',') != std::string::npos && target.rfind("ipv4:", 0) != 0 && target.rfind("ipv6:", 0) != 0) {
+    *error = "--server " + target +
+             ": several addresses need the ipv4: or ipv6: scheme, e.g. ipv4:10.0.0.5:50051,10.0.0.6:50051";
+    return false;
+  }
   if (flags.lb != "pick_first" && flags.lb != "round_robin") {
     *error = "--lb " + flags.lb + ": use pick_first or round_robin";
     return false;

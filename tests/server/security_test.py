@@ -351,6 +351,8 @@ def case_bad_flags(c):
             c.check(r.returncode == 2, f"hexmesh {cmd[0]} {args}: exit {r.returncode}, expected 2")
             for w in words:
                 c.check(w in r.stderr, f"hexmesh {cmd[0]} {args}: {w!r} not in the message: {r.stderr.strip()}")
+    r = c.run(["mesh", sp, "-q", "--server", "127.0.0.1:1,127.0.0.1:2"], env=env)
+    c.check(r.returncode == 2 and "ipv4:" in r.stderr, f"an address list without ipv4: exit {r.returncode}")
     r = c.run(["mesh", sp, "-q", "--server", "127.0.0.1:1"], env=dict(env, HEXMESH_TOKEN="two words"))
     c.check(r.returncode == 2 and "$HEXMESH_TOKEN" in r.stderr, f"a bad $HEXMESH_TOKEN: exit {r.returncode}")
 
