@@ -78,10 +78,12 @@ LABEL org.opencontainers.image.title="hexmesh" \
 # Non-root, numeric so that Kubernetes' runAsNonRoot can check it.
 USER 10001:10001
 WORKDIR /tmp
-# 50051: gRPC (MeshService, grpc.health.v1, reflection); 9090: Prometheus metrics.
-EXPOSE 50051 9090
+# 50051: gRPC (MeshService, grpc.health.v1, reflection); 9090: Prometheus metrics;
+# 8081: plaintext grpc.health.v1 only, for probes when 50051 serves TLS (--health-listen, as
+# deploy/k8s passes it).
+EXPOSE 50051 9090 8081
 STOPSIGNAL SIGTERM
 # tini reaps and forwards SIGTERM, so the server drains (NOT_SERVING, in-flight calls
 # finish, exit 0). Kubernetes' args replace CMD, so they must repeat --listen.
 ENTRYPOINT ["/usr/bin/tini", "--", "/usr/local/bin/hexmesh-server"]
-CMD ["--listen", "0.0.0.0:50051", "--metrics-listen", "0.0.0.0:9090", "--log-json"]
+CMD ["--listen", "0.0.0.0:50051", "--metrics-listen", "0.0.0.0:9090", "--health-listen", "0.0.0.0:8081", "--log-json"]
