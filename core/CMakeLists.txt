@@ -3,6 +3,7 @@ add_library(hexmesh_core
   body_geometry.cpp
   bubbles.cpp
   build_mesh.cpp
+  check_surface.cpp
   generate_mesh.cpp
   improve_quality.cpp
   plan_refinement.cpp

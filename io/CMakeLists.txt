@@ -1,4 +1,5 @@
-# hexmesh::io — mesh file writers (.msh, .vtu, .inp) on top of the meshing core.
+# hexmesh::io — mesh file writers (.msh, .vtu, .inp) on top of the meshing core, and the
+# geometry readers (STL, OBJ, DXF -> triangle surfaces, io/geometry_readers.h).
 add_library(hexmesh_io
   abaqus_writer.cpp
   mesh_file.cpp
@@ -6,6 +7,10 @@ add_library(hexmesh_io
   msh_writer.cpp
   out_buffer.cpp
   quad_owners.cpp
+  read_dxf.cpp
+  read_obj.cpp
+  read_stl.cpp
+  triangulate_polygon.cpp
   vtu_writer.cpp
 )
 add_library(hexmesh::io ALIAS hexmesh_io)

@@ -1,5 +1,6 @@
 # Unit tests of hexmesh_core, one file per core source they exercise.
 add_executable(hexmesh_core_tests
+  check_surface_test.cpp
   improve_quality_test.cpp
   mesh_checks.cpp
   pipeline_test.cpp
@@ -12,4 +13,4 @@ add_executable(hexmesh_core_tests
 target_link_libraries(hexmesh_core_tests PRIVATE hexmesh::core GTest::gtest GTest::gtest_main)
 hexmesh_warnings(hexmesh_core_tests)
 include(GoogleTest)
-gtest_discover_tests(hexmesh_core_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hexmesh_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)

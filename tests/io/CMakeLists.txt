@@ -6,13 +6,14 @@ include(GoogleTest)
 
 add_executable(hexmesh_io_tests
   abaqus_writer_test.cpp
+  geometry_readers_test.cpp
   mesh_file_test.cpp
   msh_writer_test.cpp
   vtu_writer_test.cpp
 )
 target_include_directories(hexmesh_io_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 target_link_libraries(hexmesh_io_tests PRIVATE hexmesh::io GTest::gtest_main)
-gtest_discover_tests(hexmesh_io_tests TEST_PREFIX "io." DISCOVERY_TIMEOUT 30)
+gtest_discover_tests(hexmesh_io_tests TEST_PREFIX "io." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS io)
 
 # Writes sample meshes in every format; check_samples.py loads them with Gmsh and meshio.
 add_executable(hexmesh_io_write_samples write_samples.cpp)
@@ -24,4 +25,4 @@ add_test(NAME io.samples_load_in_gmsh_and_meshio
           --writer $<TARGET_FILE:hexmesh_io_write_samples>
           --verify ${CMAKE_CURRENT_SOURCE_DIR}/../tools/verify_mesh.py
           --out ${CMAKE_CURRENT_BINARY_DIR}/samples)
-set_tests_properties(io.samples_load_in_gmsh_and_meshio PROPERTIES TIMEOUT 300)
+set_tests_properties(io.samples_load_in_gmsh_and_meshio PROPERTIES TIMEOUT 300 LABELS io)

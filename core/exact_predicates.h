@@ -1,0 +1,122 @@
+// Robust orientation predicates for the surface checks (internal to the core).
+//
+// Orient2d(a, b, c) and Orient3d(a, b, c, d) return the exact sign (-1, 0, +1) of
+//   det [a-c; b-c]           (positive: a, b, c counterclockwise)
+//   det [a-d; b-d; c-d]      (positive: d below the plane of a, b, c seen counterclockwise)
+// in two steps: the determinant in double precision with a forward error bound (a filter,
+// 10x looser than Shewchuk's published bounds, so conservative), and when the value is
+// within the bound, an exact evaluation in floating-point expansion arithmetic: the
+// determinant is written as the sum of products of the raw coordinates (Leibniz formula on
+// [a 1; b 1; c 1] and [a 1; b 1; c 1; d 1]), each product made exact with fused
+// multiply-add (TwoProduct), and the terms accumulated without rounding into a
+// non-overlapping expansion (TwoSum / grow-expansion); the sign of an expansion is the sign
+// of its largest component. The exact step is exact as long as no product overflows or
+// underflows: CheckSurface bounds |coordinates| (1e9 by default, so products stay below
+// 1e27); nonzero coordinates below about 1e-95 in magnitude could underflow and are the one
+// case where the result may be wrong.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+namespace hexmesh::detail {
+
+// A non-overlapping expansion, components in increasing magnitude, zeros removed.
+class Expansion {
+ public:
+  void add(double b) {  // grow-expansion: exact
+    std::size_t out = 0;
+    double q = b;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const double x = q + c_[i];
+      const double bv = x - q;
+      const double av = x - bv;
+      const double err = (q - av) + (c_[i] - bv);
+      q = x;
+      if (err != 0.0) c_[out++] = err;
+    }
+    if (q != 0.0) c_[out++] = q;
+    n_ = out;
+  }
+  // Adds sign * x * y * z exactly.
+  void add_product(double x, double y, double z, int sign) {
+    const double p = x * y;
+    const double pe = std::fma(x, y, -p);
+    const double p1 = p * z;
+    const double e1 = std::fma(p, z, -p1);
+    const double p2 = pe * z;
+    const double e2 = std::fma(pe, z, -p2);
+    add(sign * p1);
+    add(sign * e1);
+    add(sign * p2);
+    add(sign * e2);
+  }
+  int sign() const {
+    if (n_ == 0) return 0;
+    return c_[n_ - 1] > 0 ? 1 : -1;
+  }
+
+ private:
+  // 24 terms x 4 components: at most 96 nonzero components ever.
+  std::array<double, 128> c_{};
+  std::size_t n_ = 0;
+};
+
+inline int Sign(double v) { return v > 0 ? 1 : (v < 0 ? -1 : 0); }
+
+inline int Orient2dExact(const double* a, const double* b, const double* c) {
+  Expansion e;
+  e.add_product(a[0], b[1], 1.0, 1);
+  e.add_product(a[0], c[1], 1.0, -1);
+  e.add_product(a[1], b[0], 1.0, -1);
+  e.add_product(a[1], c[0], 1.0, 1);
+  e.add_product(b[0], c[1], 1.0, 1);
+  e.add_product(b[1], c[0], 1.0, -1);
+  return e.sign();
+}
+
+// 2D points given as pointers to (u, v).
+inline int Orient2d(const double* a, const double* b, const double* c) {
+  const double left = (a[0] - c[0]) * (b[1] - c[1]);
+  const double right = (a[1] - c[1]) * (b[0] - c[0]);
+  const double det = left - right;
+  const double bound = 1e-14 * (std::fabs(left) + std::fabs(right));
+  if (det > bound || -det > bound) return Sign(det);
+  return Orient2dExact(a, b, c);
+}
+
+inline int Orient3dExact(const double* a, const double* b, const double* c, const double* d) {
+  // det of the 4x4 matrix with rows (p.x, p.y, p.z, 1), by the Leibniz formula.
+  const double* rows[4] = {a, b, c, d};
+  std::array<int, 4> perm = {0, 1, 2, 3};
+  Expansion e;
+  do {
+    int inversions = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) inversions += perm[i] > perm[j];
+    double f[3];
+    int k = 0;
+    for (int i = 0; i < 4; ++i)
+      if (perm[i] != 3) f[k++] = rows[i][perm[i]];
+    e.add_product(f[0], f[1], f[2], (inversions % 2) ? -1 : 1);
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return e.sign();
+}
+
+inline int Orient3d(const double* a, const double* b, const double* c, const double* d) {
+  const double adx = a[0] - d[0], ady = a[1] - d[1], adz = a[2] - d[2];
+  const double bdx = b[0] - d[0], bdy = b[1] - d[1], bdz = b[2] - d[2];
+  const double cdx = c[0] - d[0], cdy = c[1] - d[1], cdz = c[2] - d[2];
+  const double bc = bdy * cdz - bdz * cdy, ca = cdy * adz - cdz * ady, ab = ady * bdz - adz * bdy;
+  const double det = adx * bc + bdx * ca + cdx * ab;
+  const double perm = std::fabs(adx) * (std::fabs(bdy * cdz) + std::fabs(bdz * cdy)) +
+                      std::fabs(bdx) * (std::fabs(cdy * adz) + std::fabs(cdz * ady)) +
+                      std::fabs(cdx) * (std::fabs(ady * bdz) + std::fabs(adz * bdy));
+  const double bound = 1e-14 * perm;
+  if (det > bound || -det > bound) return Sign(det);
+  return Orient3dExact(a, b, c, d);
+}
+
+}  // namespace hexmesh::detail

@@ -1,0 +1,103 @@
+// Readers of CAD body geometry: STL (ASCII and binary), OBJ and DXF (ASCII and binary) into
+// triangle surfaces (core/triangle_surface.h). Not yet wired into meshing: the caller checks
+// each surface with core/check_surface.h (closed, oriented, no self-intersection).
+//
+// Every reader takes the file's bytes (the server never writes temporary files); the stream
+// form reads the stream to its end, the path form (…File) is a thin wrapper that reads the
+// file and names it in messages. Errors (never exceptions) are kInvalidArgument with a
+// message "<source>: <place>: <what>", the place being a line number (ASCII formats), a
+// byte offset (binary DXF), a triangle index (binary STL) or a DXF entity handle; a file
+// that cannot be read is "cannot read '<path>': <errno text>".
+//
+// The readers do not merge vertices or check the surface: a triangle of STL or a 3DFACE
+// gets its own three vertices, and CheckSurface merges the exactly coincident ones.
+#pragma once
+
+#include <cstddef>
+#include <istream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/result.h"
+#include "core/triangle_surface.h"
+
+namespace hexmesh::io {
+
+struct GeometryRead {
+  TriangleSurface surface;
+  std::vector<std::string> warnings;  // things skipped or assumed, never silently
+};
+
+// STL. Binary is recognised by its size (84 + 50 * the header's triangle count), even when
+// the 80-byte header starts with "solid"; ASCII by "solid" followed by text with "facet"
+// (or "endsolid"). A file that is neither, or a binary one whose size does not match its
+// triangle count, is an error giving the expected and the actual size. Several solids in
+// one ASCII file are read into one surface. The facet normals are ignored (orientation
+// comes from the vertex order; CheckSurface turns an inward surface). A facet loop of more
+// than three vertices is fan-triangulated. Non-finite coordinates are errors.
+Result<GeometryRead> ReadStl(std::string_view bytes, std::string_view source = "STL");
+Result<GeometryRead> ReadStl(std::istream& in, std::string_view source = "STL");
+Result<GeometryRead> ReadStlFile(const std::string& path);
+
+// Wavefront OBJ: `v x y z [w]` (w and vertex colours ignored) and `f` with `i`, `i/t`,
+// `i//n`, `i/t/n` references, 1-based or negative (relative to the vertices so far).
+// Polygons are ear-clipped in their best-fit plane (a fan when ear clipping fails on a
+// non-simple polygon, with a warning). `vt`, `vn`, `o`, `g`, `s`, `usemtl`, `mtllib` are
+// ignored; other keywords (`l`, `p`, curves, ...) are counted in a warning. A line ending in
+// '\' continues on the next.
+Result<GeometryRead> ReadObj(std::string_view bytes, std::string_view source = "OBJ");
+Result<GeometryRead> ReadObj(std::istream& in, std::string_view source = "OBJ");
+Result<GeometryRead> ReadObjFile(const std::string& path);
+
+struct DxfOptions {
+  // Only entities on this layer (case-insensitive, as in CAD programs); empty: every layer.
+  std::string layer;
+  // > 0: every coordinate is multiplied by it and $INSUNITS is ignored. 0: the factor from
+  // the header's $INSUNITS to the output unit (a warning when $INSUNITS is absent or
+  // "unitless": factor 1).
+  double scale = 0.0;
+  // The output unit in millimetres, for $INSUNITS: 1 = mm (the examples' unit), 1000 = m.
+  double output_unit_mm = 1.0;
+  // Arcs (bulges, circles) are replaced by chords no farther than this from the true arc,
+  // in output units (after scaling); each full circle gets at least 8 and at most
+  // max_arc_segments chords.
+  double chord_tolerance = 0.01;
+  int max_arc_segments = 4096;
+};
+
+struct DxfLayer {
+  std::string name;           // as written in the file
+  TriangleSurface surface;    // every body of the layer (several shells)
+  std::size_t entities = 0;   // entities that made it
+};
+
+struct DxfRead {
+  std::vector<DxfLayer> layers;       // in order of first appearance; only non-empty ones
+  std::vector<std::string> warnings;  // unsupported entities by type and count, assumptions
+  int insunits = -1;                  // the header's $INSUNITS, -1 when absent
+  double scale = 1.0;                 // the factor applied to every coordinate
+};
+
+// DXF, ASCII (group code / value line pairs) or binary ("AutoCAD Binary DXF" sentinel).
+// Only the ENTITIES section is read (blocks and INSERTs are not expanded: INSERT is counted
+// as unsupported). Entities made into surfaces:
+//   3DFACE                  a triangle, or two when the fourth corner differs from the third;
+//                           the 3DFACEs of a layer together should close a surface
+//   POLYLINE, polyface      (flag 64) its faces (VERTEX records with 71..74 indices)
+//   POLYLINE, polygon mesh  (flag 16) M x N quads, closed in M / N by flags 1 / 32
+//   MESH                    its faces (subdivision is ignored: level 0 cage)
+//   closed LWPOLYLINE / 2D POLYLINE with a nonzero thickness (39): a prism, the outline
+//                           (bulge arcs tessellated) at the elevation, extruded by the
+//                           thickness along the extrusion direction (210/220/230, the
+//                           arbitrary-axis OCS); caps ear-clipped
+//   CIRCLE with a nonzero thickness: a cylinder (a polygon prism within chord_tolerance)
+// Everything else (TEXT, LINE, ARC, open or flat polylines, CIRCLE without thickness,
+// SOLID, 3DSOLID, INSERT, ...) is counted by type in one warning. A file with no supported
+// entity (on the chosen layer) is an error that says what it held.
+// Nested outlines on one layer are not yet made into holes (each is its own body).
+Result<DxfRead> ReadDxf(std::string_view bytes, const DxfOptions& options, std::string_view source = "DXF");
+Result<DxfRead> ReadDxf(std::istream& in, const DxfOptions& options, std::string_view source = "DXF");
+Result<DxfRead> ReadDxfFile(const std::string& path, const DxfOptions& options);
+
+}  // namespace hexmesh::io

@@ -1,0 +1,801 @@
+// DXF reader (ASCII and binary): see io/geometry_readers.h.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/format.h"
+#include "io/geometry_readers.h"
+#include "io/geometry_text.h"
+#include "io/triangulate_polygon.h"
+
+namespace hexmesh::io {
+namespace {
+
+using hexmesh::detail::Num;
+
+struct Group {
+  int code = 0;
+  std::string value;
+  std::size_t where = 0;  // line of the group code (ASCII) or byte offset (binary)
+};
+
+struct Groups {
+  std::vector<Group> g;
+  bool binary = false;
+  std::string Place(std::size_t where) const {
+    return (binary ? "byte offset " : "line ") + std::to_string(where);
+  }
+};
+
+std::string Upper(std::string_view s) {
+  std::string u(s);
+  for (char& c : u) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return u;
+}
+
+// ---- tokenizers ----
+
+Status TokenizeAscii(std::string_view b, const std::string& src, Groups& out) {
+  std::size_t pos = 0, line = 0;
+  if (b.size() >= 3 && static_cast<unsigned char>(b[0]) == 0xEF && static_cast<unsigned char>(b[1]) == 0xBB &&
+      static_cast<unsigned char>(b[2]) == 0xBF)
+    pos = 3;
+  const auto next_line = [&](std::string_view& l) {
+    if (pos >= b.size()) return false;
+    std::size_t end = b.find('\n', pos);
+    if (end == std::string_view::npos) end = b.size();
+    l = b.substr(pos, end - pos);
+    if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+    pos = end + 1;
+    ++line;
+    return true;
+  };
+  std::string_view code_line, value_line;
+  while (next_line(code_line)) {
+    if (detail::Trim(code_line).empty() && pos >= b.size()) break;  // a final empty line
+    const std::size_t code_at = line;
+    const auto code = detail::ParseInt(code_line);
+    if (!code || *code < 0 || *code > 1071)
+      return InvalidArgument(src + ": line " + std::to_string(code_at) + ": expected a DXF group code, found " +
+                             detail::Quote(code_line));
+    if (!next_line(value_line))
+      return InvalidArgument(src + ": line " + std::to_string(code_at) + ": group code " + std::to_string(*code) +
+                             " has no value line (the file ends)");
+    out.g.push_back({static_cast<int>(*code), std::string(value_line), code_at});
+    if (*code == 0 && detail::Trim(value_line) == "EOF") break;
+  }
+  return {};
+}
+
+enum class BinType { kString, kDouble, kInt16, kInt32, kInt64, kBool, kChunk, kUnknown };
+
+BinType TypeOf(int c) {
+  if (c >= 0 && c <= 9) return BinType::kString;
+  if (c >= 10 && c <= 59) return BinType::kDouble;
+  if (c >= 60 && c <= 79) return BinType::kInt16;
+  if (c >= 90 && c <= 99) return BinType::kInt32;
+  if (c == 100 || c == 101 || c == 102 || c == 105) return BinType::kString;
+  if (c >= 110 && c <= 149) return BinType::kDouble;
+  if (c >= 160 && c <= 169) return BinType::kInt64;
+  if (c >= 170 && c <= 179) return BinType::kInt16;
+  if (c >= 210 && c <= 239) return BinType::kDouble;
+  if (c >= 270 && c <= 289) return BinType::kInt16;
+  if (c >= 290 && c <= 299) return BinType::kBool;
+  if (c >= 300 && c <= 309) return BinType::kString;
+  if (c >= 310 && c <= 319) return BinType::kChunk;
+  if (c >= 320 && c <= 369) return BinType::kString;
+  if (c >= 370 && c <= 389) return BinType::kInt16;
+  if (c >= 390 && c <= 399) return BinType::kString;
+  if (c >= 400 && c <= 409) return BinType::kInt16;
+  if (c >= 410 && c <= 419) return BinType::kString;
+  if (c >= 420 && c <= 429) return BinType::kInt32;
+  if (c >= 430 && c <= 439) return BinType::kString;
+  if (c >= 440 && c <= 459) return BinType::kInt32;
+  if (c >= 460 && c <= 469) return BinType::kDouble;
+  if (c >= 470 && c <= 481) return BinType::kString;
+  if (c == 999) return BinType::kString;
+  if (c >= 1000 && c <= 1009) return BinType::kString;
+  if (c >= 1010 && c <= 1059) return BinType::kDouble;
+  if (c >= 1060 && c <= 1070) return BinType::kInt16;
+  if (c == 1071) return BinType::kInt32;
+  return BinType::kUnknown;
+}
+
+constexpr std::string_view kBinarySentinel("AutoCAD Binary DXF\r\n\x1a\0", 22);
+
+Status TokenizeBinary(std::string_view b, const std::string& src, Groups& out) {
+  out.binary = true;
+  std::size_t pos = kBinarySentinel.size();
+  // R12 binary files use 1-byte group codes (255 escapes a 2-byte one); later ones 2 bytes.
+  // The first group is (0, "SECTION"): tell them apart by its second byte.
+  const bool wide = pos + 1 < b.size() && b[pos] == 0 && b[pos + 1] == 0;
+  const auto need = [&](std::size_t n, std::size_t at) -> Status {
+    if (b.size() - pos < n)
+      return InvalidArgument(src + ": byte offset " + std::to_string(at) + ": the binary DXF ends inside a group");
+    return {};
+  };
+  const auto u = [&](std::size_t n) {
+    std::uint64_t v = 0;
+    for (std::size_t i = 0; i < n; ++i) v |= std::uint64_t{static_cast<unsigned char>(b[pos + i])} << (8 * i);
+    pos += n;
+    return v;
+  };
+  while (pos < b.size()) {
+    const std::size_t at = pos;
+    int code = 0;
+    if (wide) {
+      if (auto s = need(2, at); !s) return s;
+      code = static_cast<int>(static_cast<std::int16_t>(u(2)));
+    } else {
+      code = static_cast<int>(u(1));
+      if (code == 255) {
+        if (auto s = need(2, at); !s) return s;
+        code = static_cast<int>(static_cast<std::int16_t>(u(2)));
+      }
+    }
+    Group g{code, {}, at};
+    switch (TypeOf(code)) {
+      case BinType::kString: {
+        const std::size_t end = b.find('\0', pos);
+        if (end == std::string_view::npos)
+          return InvalidArgument(src + ": byte offset " + std::to_string(at) + ": unterminated string");
+        g.value = std::string(b.substr(pos, end - pos));
+        pos = end + 1;
+        break;
+      }
+      case BinType::kDouble: {
+        if (auto s = need(8, at); !s) return s;
+        const std::uint64_t bits = u(8);
+        double d;
+        std::memcpy(&d, &bits, 8);
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%.17g", d);
+        g.value = buf;
+        break;
+      }
+      case BinType::kInt16:
+        if (auto s = need(2, at); !s) return s;
+        g.value = std::to_string(static_cast<std::int16_t>(u(2)));
+        break;
+      case BinType::kInt32:
+        if (auto s = need(4, at); !s) return s;
+        g.value = std::to_string(static_cast<std::int32_t>(u(4)));
+        break;
+      case BinType::kInt64:
+        if (auto s = need(8, at); !s) return s;
+        g.value = std::to_string(static_cast<std::int64_t>(u(8)));
+        break;
+      case BinType::kBool:
+        if (auto s = need(1, at); !s) return s;
+        g.value = std::to_string(u(1));
+        break;
+      case BinType::kChunk: {
+        if (auto s = need(1, at); !s) return s;
+        const std::size_t n = u(1);
+        if (auto s = need(n, at); !s) return s;
+        pos += n;
+        break;
+      }
+      case BinType::kUnknown:
+        return InvalidArgument(src + ": byte offset " + std::to_string(at) + ": unknown group code " +
+                               std::to_string(code) + " in the binary DXF");
+    }
+    out.g.push_back(std::move(g));
+    if (code == 0 && out.g.back().value == "EOF") break;
+  }
+  return {};
+}
+
+// ---- geometry ----
+
+// The arbitrary axis algorithm: the OCS axes for an extrusion direction.
+struct Ocs {
+  Eigen::Vector3d ax, ay, az;
+  Eigen::Vector3d ToWcs(double x, double y, double z) const { return x * ax + y * ay + z * az; }
+};
+
+Ocs MakeOcs(Eigen::Vector3d n) {
+  Ocs o;
+  o.az = n.normalized();
+  if (std::fabs(o.az.x()) < 1.0 / 64 && std::fabs(o.az.y()) < 1.0 / 64)
+    o.ax = Eigen::Vector3d::UnitY().cross(o.az).normalized();
+  else
+    o.ax = Eigen::Vector3d::UnitZ().cross(o.az).normalized();
+  o.ay = o.az.cross(o.ax);
+  return o;
+}
+
+struct Tess {
+  double tol = 0.01;  // in file units
+  int max_segments = 4096;
+  int Segments(double radius, double angle) const {
+    const double a = std::fabs(angle);
+    const double full = a / (2 * M_PI);
+    double n = std::ceil(full * 8);
+    if (tol < radius) n = std::max(n, std::ceil(a / (2 * std::acos(1 - tol / radius))));
+    n = std::min(n, std::ceil(full * max_segments));
+    return static_cast<int>(std::max(1.0, std::min(n, 1e6)));
+  }
+};
+
+// Appends the points of the edge p0 -> p1 with `bulge` after p0 (p1 itself not included).
+void AddBulgeEdge(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, double bulge, const Tess& t,
+                  std::vector<Eigen::Vector2d>& out) {
+  out.push_back(p0);
+  const double c = (p1 - p0).norm();
+  if (bulge == 0 || !(c > 0)) return;
+  const double theta = 4 * std::atan(bulge);
+  const double half = theta / 2;
+  const double r = c / (2 * std::fabs(std::sin(half)));
+  const Eigen::Vector2d u = (p1 - p0) / c;
+  const Eigen::Vector2d left(-u.y(), u.x());
+  const Eigen::Vector2d center = 0.5 * (p0 + p1) + left * ((c / 2) / std::tan(half));
+  const double a0 = std::atan2(p0.y() - center.y(), p0.x() - center.x());
+  const int n = t.Segments(r, theta);
+  for (int k = 1; k < n; ++k) {
+    const double a = a0 + theta * k / n;
+    out.emplace_back(center.x() + r * std::cos(a), center.y() + r * std::sin(a));
+  }
+}
+
+// A prism over a closed OCS outline: z from elevation to elevation + thickness.
+// Returns an error text, empty on success; `warning` set when the cap was fan-triangulated.
+std::string AddPrism(std::vector<Eigen::Vector2d> poly, double elevation, double thickness, const Ocs& ocs,
+                     TriangleSurface& s, bool& fan_warning) {
+  // Remove consecutive duplicates (and a closing point equal to the first).
+  std::vector<Eigen::Vector2d> p;
+  for (const auto& q : poly)
+    if (p.empty() || q != p.back()) p.push_back(q);
+  while (p.size() > 1 && p.front() == p.back()) p.pop_back();
+  if (p.size() < 3) return "the outline has fewer than 3 distinct points";
+  const double area = detail::SignedArea(p);
+  if (!(area != 0) || !std::isfinite(area)) return "the outline encloses no area";
+  if (area < 0) std::reverse(p.begin(), p.end());
+  double z0 = elevation, z1 = elevation + thickness;
+  if (z1 < z0) std::swap(z0, z1);
+  const auto n = static_cast<std::uint32_t>(p.size());
+  const std::uint32_t base = static_cast<std::uint32_t>(s.vertex_count());
+  for (const auto& q : p) s.add_vertex(ocs.ToWcs(q.x(), q.y(), z0));
+  for (const auto& q : p) s.add_vertex(ocs.ToWcs(q.x(), q.y(), z1));
+  std::vector<std::array<std::uint32_t, 3>> cap;
+  if (!detail::TriangulatePolygon(p, cap)) fan_warning = true;
+  for (const auto& t : cap) {
+    s.add_triangle(base + t[0], base + t[2], base + t[1]);          // bottom, facing -z
+    s.add_triangle(base + n + t[0], base + n + t[1], base + n + t[2]);  // top, +z
+  }
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint32_t j = (i + 1) % n;
+    s.add_triangle(base + i, base + j, base + n + j);
+    s.add_triangle(base + i, base + n + j, base + n + i);
+  }
+  return {};
+}
+
+double InsunitsToMm(int u, bool& known) {
+  static const double kMm[] = {1.0,  25.4, 304.8, 1609344.0, 1.0, 10.0, 1000.0, 1e6, 25.4e-6, 0.0254, 914.4,
+                               1e-7, 1e-6, 1e-3,  100.0,     1e4, 1e5,  1e12,   1.495978707e14,
+                               9.4607304725808e18, 3.0856775814913673e19};
+  known = u >= 1 && u <= 20;
+  return known ? kMm[u] : 1.0;
+}
+
+struct Reader {
+  const Groups& gs;
+  const DxfOptions& opt;
+  const std::string& src;
+  Tess tess;
+  DxfRead out;
+  std::map<std::string, std::size_t> layer_index;  // upper-case name -> out.layers
+  std::map<std::string, std::size_t> unsupported;
+  std::map<std::string, std::size_t> other_layers;  // entities skipped by the layer filter
+  std::size_t fans = 0;
+  std::string first_fan;
+
+  // The group range of one entity: [begin, end).
+  struct Entity {
+    Entity(std::size_t b, std::size_t e, std::string t) : begin(b), end(e), type(std::move(t)) {}
+    std::size_t begin, end;
+    std::string type, layer = "0", handle;
+    double thickness = 0;
+    Eigen::Vector3d extrusion = Eigen::Vector3d::UnitZ();
+  };
+
+  std::string Describe(const Entity& e) const {
+    std::string d = e.type + " entity";
+    d += e.handle.empty() ? " (" : " (handle " + e.handle + ", ";
+    return d + gs.Place(gs.g[e.begin].where) + ")";
+  }
+
+  Error Bad(const Entity& e, const std::string& what, std::size_t group = SIZE_MAX) const {
+    std::string m = src + ": " + Describe(e) + ": ";
+    if (group != SIZE_MAX && group < gs.g.size() && group != e.begin) m += gs.Place(gs.g[group].where) + ": ";
+    return InvalidArgument(m + what);
+  }
+
+  Result<double> Num_(const Entity& e, std::size_t i) const {
+    const auto d = detail::ParseDouble(gs.g[i].value);
+    if (!d || !std::isfinite(*d))
+      return Bad(e, "group " + std::to_string(gs.g[i].code) + ": invalid or non-finite number " +
+                        detail::Quote(gs.g[i].value), i);
+    return *d;
+  }
+  Result<long long> Int_(const Entity& e, std::size_t i) const {
+    const auto v = detail::ParseInt(gs.g[i].value);
+    if (!v) return Bad(e, "group " + std::to_string(gs.g[i].code) + ": invalid integer " + detail::Quote(gs.g[i].value), i);
+    return *v;
+  }
+
+  Status Common(Entity& e) const {
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int c = gs.g[i].code;
+      if (c == 8) e.layer = std::string(detail::Trim(gs.g[i].value));
+      else if (c == 5) e.handle = std::string(detail::Trim(gs.g[i].value));
+      else if (c == 39 || c == 210 || c == 220 || c == 230) {
+        auto d = Num_(e, i);
+        if (!d) return d.error();
+        if (c == 39) e.thickness = *d;
+        else e.extrusion[(c - 210) / 10] = *d;
+      }
+    }
+    if (!(e.extrusion.norm() > 0)) return Bad(e, "the extrusion direction (210/220/230) is zero");
+    return {};
+  }
+
+  TriangleSurface& Layer(const Entity& e) {
+    const std::string key = Upper(e.layer);
+    auto it = layer_index.find(key);
+    if (it == layer_index.end()) {
+      it = layer_index.emplace(key, out.layers.size()).first;
+      out.layers.push_back({e.layer, {}, 0});
+      out.layers.back().surface.name = e.layer;
+    }
+    ++out.layers[it->second].entities;
+    return out.layers[it->second].surface;
+  }
+
+  bool Wanted(const Entity& e) const { return opt.layer.empty() || Upper(e.layer) == Upper(opt.layer); }
+
+  Status Face3d(const Entity& e) {
+    Eigen::Vector3d c[4] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                            Eigen::Vector3d::Zero()};
+    bool have4 = false;
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int code = gs.g[i].code;
+      if (code >= 10 && code <= 33 && code % 10 <= 3) {
+        auto d = Num_(e, i);
+        if (!d) return d.error();
+        c[code % 10][code / 10 - 1] = *d;
+        if (code % 10 == 3) have4 = true;
+      }
+    }
+    TriangleSurface& s = Layer(e);
+    std::uint32_t id[4];
+    for (int k = 0; k < 4; ++k) id[k] = s.add_vertex(c[k]);
+    s.add_triangle(id[0], id[1], id[2]);
+    if (have4 && c[3] != c[2]) s.add_triangle(id[0], id[2], id[3]);
+    return {};
+  }
+
+  // LWPOLYLINE: points with bulges, closed flag, elevation.
+  Status LwPolyline(const Entity& e) {
+    std::vector<Eigen::Vector2d> pts;
+    std::vector<double> bulge;
+    double elevation = 0;
+    long long flags = 0;
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int code = gs.g[i].code;
+      if (code == 10 || code == 20 || code == 42 || code == 38) {
+        auto d = Num_(e, i);
+        if (!d) return d.error();
+        if (code == 10) {
+          pts.emplace_back(*d, 0.0);
+          bulge.push_back(0.0);
+        } else if (code == 38) {
+          elevation = *d;
+        } else if (pts.empty()) {
+          return Bad(e, "group " + std::to_string(code) + " before the first vertex", i);
+        } else if (code == 20) {
+          pts.back().y() = *d;
+        } else {
+          bulge.back() = *d;
+        }
+      } else if (code == 70) {
+        auto v = Int_(e, i);
+        if (!v) return v.error();
+        flags = *v;
+      }
+    }
+    if (!(flags & 1) || e.thickness == 0) {
+      ++unsupported["LWPOLYLINE (open or without thickness)"];
+      return {};
+    }
+    return Outline(e, pts, bulge, elevation);
+  }
+
+  Status Outline(const Entity& e, const std::vector<Eigen::Vector2d>& pts, const std::vector<double>& bulge,
+                 double elevation) {
+    std::vector<Eigen::Vector2d> poly;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      AddBulgeEdge(pts[i], pts[(i + 1) % pts.size()], bulge[i], tess, poly);
+      if (poly.size() > 10'000'000) return Bad(e, "the outline has too many points after arc tessellation");
+    }
+    bool fan = false;
+    const std::string err = AddPrism(poly, elevation, e.thickness, MakeOcs(e.extrusion), Layer(e), fan);
+    if (!err.empty()) return Bad(e, err);
+    if (fan && fans++ == 0) first_fan = Describe(e);
+    return {};
+  }
+
+  Status Circle(const Entity& e) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    double r = 0;
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int code = gs.g[i].code;
+      if (code == 10 || code == 20 || code == 30 || code == 40) {
+        auto d = Num_(e, i);
+        if (!d) return d.error();
+        if (code == 40) r = *d;
+        else c[code / 10 - 1] = *d;
+      }
+    }
+    if (e.thickness == 0) {
+      ++unsupported["CIRCLE (without thickness)"];
+      return {};
+    }
+    if (!(r > 0)) return Bad(e, "the radius (40) must be > 0, got " + Num(r));
+    const int n = std::max(3, tess.Segments(r, 2 * M_PI));
+    std::vector<Eigen::Vector2d> poly;
+    for (int k = 0; k < n; ++k)
+      poly.emplace_back(c.x() + r * std::cos(2 * M_PI * k / n), c.y() + r * std::sin(2 * M_PI * k / n));
+    bool fan = false;
+    const std::string err = AddPrism(poly, c.z(), e.thickness, MakeOcs(e.extrusion), Layer(e), fan);
+    if (!err.empty()) return Bad(e, err);
+    return {};
+  }
+
+  Status Mesh(const Entity& e) {
+    std::vector<Eigen::Vector3d> verts;
+    std::vector<long long> faces;
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int code = gs.g[i].code;
+      if (code == 92) {
+        auto n = Int_(e, i);
+        if (!n) return n.error();
+        if (*n < 0 || static_cast<std::size_t>(*n) > (e.end - i) / 3)
+          return Bad(e, "vertex count " + std::to_string(*n) + " does not fit the entity", i);
+        for (long long k = 0; k < *n; ++k) {
+          Eigen::Vector3d p;
+          for (int a = 0; a < 3; ++a) {
+            ++i;
+            if (gs.g[i].code != 10 + 10 * a) return Bad(e, "expected group " + std::to_string(10 + 10 * a) + " of vertex " + std::to_string(k), i);
+            auto d = Num_(e, i);
+            if (!d) return d.error();
+            p[a] = *d;
+          }
+          verts.push_back(p);
+        }
+      } else if (code == 93) {
+        auto n = Int_(e, i);
+        if (!n) return n.error();
+        if (*n < 0 || static_cast<std::size_t>(*n) >= e.end - i)
+          return Bad(e, "face list size " + std::to_string(*n) + " does not fit the entity", i);
+        for (long long k = 0; k < *n; ++k) {
+          ++i;
+          if (gs.g[i].code != 90) return Bad(e, "expected group 90 in the face list", i);
+          auto v = Int_(e, i);
+          if (!v) return v.error();
+          faces.push_back(*v);
+        }
+      }
+    }
+    TriangleSurface& s = Layer(e);
+    const auto base = static_cast<std::uint32_t>(s.vertex_count());
+    for (const auto& p : verts) s.add_vertex(p);
+    std::vector<std::uint32_t> ids;
+    for (std::size_t k = 0; k < faces.size();) {
+      const long long n = faces[k];
+      if (n < 3 || static_cast<std::size_t>(n) > faces.size() - k - 1)
+        return Bad(e, "face " + std::to_string(k) + " of the face list has a bad vertex count " + std::to_string(n));
+      ids.clear();
+      for (long long j = 1; j <= n; ++j) {
+        const long long v = faces[k + j];
+        if (v < 0 || static_cast<std::size_t>(v) >= verts.size())
+          return Bad(e, "a face refers to vertex " + std::to_string(v) + ", but the mesh has " +
+                            std::to_string(verts.size()) + " vertices");
+        ids.push_back(base + static_cast<std::uint32_t>(v));
+      }
+      if (!detail::AddPolygon(s, ids) && fans++ == 0) first_fan = Describe(e);
+      k += static_cast<std::size_t>(n) + 1;
+    }
+    return {};
+  }
+
+  // POLYLINE with its VERTEX entities (already split out by the caller).
+  Status Polyline(const Entity& e, const std::vector<Entity>& vertices) {
+    long long flags = 0, m = 0, n = 0;
+    double elevation = 0;
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int code = gs.g[i].code;
+      if (code == 70 || code == 71 || code == 72) {
+        auto v = Int_(e, i);
+        if (!v) return v.error();
+        (code == 70 ? flags : code == 71 ? m : n) = *v;
+      } else if (code == 30) {
+        auto d = Num_(e, i);
+        if (!d) return d.error();
+        elevation = *d;
+      }
+    }
+    struct V {
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      double bulge = 0;
+      long long flags = 0;
+      long long idx[4] = {0, 0, 0, 0};
+    };
+    std::vector<V> vs;
+    for (const Entity& ve : vertices) {
+      V v;
+      for (std::size_t i = ve.begin + 1; i < ve.end; ++i) {
+        const int code = gs.g[i].code;
+        if (code == 10 || code == 20 || code == 30 || code == 42) {
+          auto d = Num_(ve, i);
+          if (!d) return d.error();
+          if (code == 42) v.bulge = *d;
+          else v.p[code / 10 - 1] = *d;
+        } else if (code == 70 || (code >= 71 && code <= 74)) {
+          auto x = Int_(ve, i);
+          if (!x) return x.error();
+          if (code == 70) v.flags = *x;
+          else v.idx[code - 71] = *x;
+        }
+      }
+      vs.push_back(v);
+    }
+    if (flags & 64) {  // polyface mesh
+      TriangleSurface& s = Layer(e);
+      std::vector<std::uint32_t> ids_of;  // location vertices
+      const auto base = static_cast<std::uint32_t>(s.vertex_count());
+      for (const V& v : vs)
+        if ((v.flags & 64) || !(v.flags & 128)) {
+          s.add_vertex(v.p);
+          ids_of.push_back(static_cast<std::uint32_t>(ids_of.size()));
+        }
+      std::vector<std::uint32_t> ids;
+      for (std::size_t k = 0; k < vs.size(); ++k) {
+        const V& v = vs[k];
+        if (!((v.flags & 128) && !(v.flags & 64))) continue;
+        ids.clear();
+        for (long long raw : v.idx) {
+          if (raw == 0) continue;
+          const long long i = std::llabs(raw) - 1;
+          if (i < 0 || static_cast<std::size_t>(i) >= ids_of.size())
+            return Bad(vertices[k], "polyface face refers to vertex " + std::to_string(std::llabs(raw)) +
+                                        ", but the mesh has " + std::to_string(ids_of.size()) + " vertices");
+          const std::uint32_t id = base + static_cast<std::uint32_t>(i);
+          if (ids.empty() || ids.back() != id) ids.push_back(id);
+        }
+        if (ids.size() >= 2 && ids.front() == ids.back()) ids.pop_back();
+        if (ids.size() < 3) continue;  // a degenerate face record
+        detail::AddPolygon(s, ids);
+      }
+      return {};
+    }
+    if (flags & 16) {  // polygon mesh M x N
+      if (m < 2 || n < 2 || static_cast<std::size_t>(m) * static_cast<std::size_t>(n) != vs.size())
+        return Bad(e, "polygon mesh of " + std::to_string(m) + " x " + std::to_string(n) + " vertices has " +
+                          std::to_string(vs.size()) + " VERTEX records");
+      TriangleSurface& s = Layer(e);
+      const auto base = static_cast<std::uint32_t>(s.vertex_count());
+      for (const V& v : vs) s.add_vertex(v.p);
+      const bool closed_m = flags & 1, closed_n = flags & 32;
+      const auto id = [&](long long i, long long j) { return base + static_cast<std::uint32_t>((i % m) * n + (j % n)); };
+      for (long long i = 0; i < (closed_m ? m : m - 1); ++i)
+        for (long long j = 0; j < (closed_n ? n : n - 1); ++j) {
+          s.add_triangle(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+          s.add_triangle(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+        }
+      return {};
+    }
+    if (flags & 8) {
+      ++unsupported["POLYLINE (3D polyline)"];
+      return {};
+    }
+    if (!(flags & 1) || e.thickness == 0) {
+      ++unsupported["POLYLINE (open or without thickness)"];
+      return {};
+    }
+    std::vector<Eigen::Vector2d> pts;
+    std::vector<double> bulge;
+    for (const V& v : vs) {
+      pts.emplace_back(v.p.x(), v.p.y());
+      bulge.push_back(v.bulge);
+    }
+    if (pts.size() < 3) return Bad(e, "a closed outline needs at least 3 vertices, found " + std::to_string(pts.size()));
+    return Outline(e, pts, bulge, elevation);
+  }
+
+  Status Run() {
+    const auto& g = gs.g;
+    std::size_t i = 0;
+    int header_units = -1;
+    bool in_entities = false, saw_entities = false;
+    const auto entity_end = [&](std::size_t from) {
+      std::size_t j = from + 1;
+      while (j < g.size() && g[j].code != 0) ++j;
+      return j;
+    };
+    while (i < g.size()) {
+      if (g[i].code != 0) {
+        ++i;
+        continue;
+      }
+      const std::string type = Upper(detail::Trim(g[i].value));
+      if (type == "SECTION") {
+        const std::string name = i + 1 < g.size() && g[i + 1].code == 2 ? Upper(detail::Trim(g[i + 1].value)) : "";
+        in_entities = name == "ENTITIES";
+        saw_entities |= in_entities;
+        if (name == "HEADER") {
+          std::size_t j = i + 1;
+          for (; j < g.size() && !(g[j].code == 0 && detail::Trim(g[j].value) == "ENDSEC"); ++j) {
+            if (g[j].code == 9 && detail::Trim(g[j].value) == "$INSUNITS" && j + 1 < g.size() && g[j + 1].code == 70) {
+              const auto v = detail::ParseInt(g[j + 1].value);
+              if (!v)
+                return InvalidArgument(src + ": " + gs.Place(g[j + 1].where) + ": $INSUNITS: invalid integer " +
+                                       detail::Quote(g[j + 1].value));
+              header_units = static_cast<int>(std::max<long long>(-1, std::min<long long>(*v, 1000)));
+            }
+          }
+          i = j;
+          continue;
+        }
+        i += 1;
+        continue;
+      }
+      if (type == "ENDSEC") {
+        in_entities = false;
+        ++i;
+        continue;
+      }
+      if (type == "EOF") break;
+      if (!in_entities) {
+        ++i;
+        continue;
+      }
+      Entity e{i, entity_end(i), type};
+      if (auto s = Common(e); !s) return s;
+      std::vector<Entity> vertices;
+      std::size_t next = e.end;
+      if (type == "POLYLINE") {  // its VERTEX entities up to SEQEND
+        while (next < g.size() && Upper(detail::Trim(g[next].value)) == "VERTEX") {
+          Entity v{next, entity_end(next), "VERTEX"};
+          if (auto s = Common(v); !s) return s;
+          vertices.push_back(v);
+          next = v.end;
+        }
+        if (next < g.size() && Upper(detail::Trim(g[next].value)) == "SEQEND") next = entity_end(next);
+      }
+      if (!Wanted(e)) {
+        ++other_layers[type];
+        i = next;
+        continue;
+      }
+      Status st;
+      if (type == "3DFACE") st = Face3d(e);
+      else if (type == "LWPOLYLINE") st = LwPolyline(e);
+      else if (type == "POLYLINE") st = Polyline(e, vertices);
+      else if (type == "CIRCLE") st = Circle(e);
+      else if (type == "MESH") st = Mesh(e);
+      else ++unsupported[type.substr(0, 40)];
+      if (!st) return st;
+      i = next;
+    }
+    if (!saw_entities) return InvalidArgument(src + ": no ENTITIES section in the DXF input");
+
+    // Units and scale.
+    out.insunits = header_units;
+    if (opt.scale > 0) {
+      out.scale = opt.scale;
+    } else {
+      bool known = false;
+      const double mm = InsunitsToMm(header_units, known);
+      out.scale = known ? mm / opt.output_unit_mm : 1.0;
+      if (!known)
+        out.warnings.push_back(header_units < 0 ? "no $INSUNITS in the header: coordinates taken as they are (scale 1)"
+                                                : "$INSUNITS " + std::to_string(header_units) +
+                                                      " (unitless or unknown): coordinates taken as they are (scale 1)");
+    }
+    if (!unsupported.empty()) {
+      std::string w = "unsupported DXF entities ignored:";
+      bool first = true;
+      for (const auto& [k, n] : unsupported) {
+        w += (first ? " " : ", ") + k + " x" + std::to_string(n);
+        first = false;
+      }
+      out.warnings.push_back(w);
+    }
+    if (fans > 0)
+      out.warnings.push_back(std::to_string(fans) + " polygon(s) are not simple and were fan-triangulated, the first in " +
+                             first_fan);
+    if (out.layers.empty()) {
+      std::string what;
+      for (const auto& [k, n] : unsupported) what += (what.empty() ? "" : ", ") + k + " x" + std::to_string(n);
+      std::string m = src + ": no supported entity (3DFACE, POLYLINE polyface or mesh, MESH, closed LWPOLYLINE or "
+                            "POLYLINE with thickness, CIRCLE with thickness)";
+      if (!opt.layer.empty()) m += " on layer '" + opt.layer + "'";
+      m += what.empty() ? "" : "; found " + what;
+      if (!opt.layer.empty() && !other_layers.empty()) {
+        std::size_t count = 0;
+        for (const auto& kv : other_layers) count += kv.second;
+        m += "; " + std::to_string(count) + " entities are on other layers";
+      }
+      return InvalidArgument(m);
+    }
+    if (out.scale != 1.0)
+      for (auto& l : out.layers)
+        for (double& v : l.surface.vertices) v *= out.scale;
+    return {};
+  }
+};
+
+}  // namespace
+
+Result<DxfRead> ReadDxf(std::string_view b, const DxfOptions& options, std::string_view source) {
+  const std::string src(source);
+  if (!(options.scale >= 0) || !std::isfinite(options.scale))
+    return InvalidArgument(src + ": the DXF scale must be a finite number >= 0 (0: from $INSUNITS), got " +
+                           Num(options.scale));
+  if (!(options.chord_tolerance > 0) || !std::isfinite(options.chord_tolerance))
+    return InvalidArgument(src + ": the chord tolerance must be > 0, got " + Num(options.chord_tolerance));
+  if (!(options.output_unit_mm > 0) || !std::isfinite(options.output_unit_mm))
+    return InvalidArgument(src + ": the output unit must be > 0 mm, got " + Num(options.output_unit_mm));
+  if (detail::Trim(b).empty()) return InvalidArgument(src + ": empty input (no DXF data)");
+  Groups gs;
+  if (b.size() >= kBinarySentinel.size() && b.substr(0, kBinarySentinel.size()) == kBinarySentinel) {
+    if (auto s = TokenizeBinary(b, src, gs); !s) return s.error();
+  } else if (b.substr(0, 18) == "AutoCAD Binary DXF") {
+    return InvalidArgument(src + ": damaged binary DXF sentinel");
+  } else {
+    if (auto s = TokenizeAscii(b, src, gs); !s) return s.error();
+  }
+  Reader r{gs, options, src, {}, {}, {}, {}, {}, 0, {}};
+  r.tess.max_segments = std::max(8, std::min(options.max_arc_segments, 1'000'000));
+  // The tolerance is in output units; the geometry is in file units until scaled. The
+  // scale is known only after the header is read, so read the header's units first.
+  {
+    double scale = options.scale;
+    if (!(scale > 0)) {
+      scale = 1.0;
+      for (std::size_t i = 0; i + 1 < gs.g.size(); ++i)
+        if (gs.g[i].code == 9 && detail::Trim(gs.g[i].value) == "$INSUNITS" && gs.g[i + 1].code == 70) {
+          const auto v = detail::ParseInt(gs.g[i + 1].value);
+          bool known = false;
+          const double mm = v ? InsunitsToMm(static_cast<int>(std::max<long long>(-1, std::min<long long>(*v, 1000))), known) : 1.0;
+          if (known) scale = mm / options.output_unit_mm;
+          break;
+        }
+    }
+    r.tess.tol = options.chord_tolerance / scale;
+  }
+  if (auto s = r.Run(); !s) return s.error();
+  return std::move(r.out);
+}
+
+Result<DxfRead> ReadDxf(std::istream& in, const DxfOptions& options, std::string_view source) {
+  auto data = detail::ReadStream(in, source);
+  if (!data) return data.error();
+  return ReadDxf(std::string_view(*data), options, source);
+}
+
+Result<DxfRead> ReadDxfFile(const std::string& path, const DxfOptions& options) {
+  auto data = detail::ReadWholeFile(path);
+  if (!data) return data.error();
+  return ReadDxf(std::string_view(*data), options, path);
+}
+
+}  // namespace hexmesh::io
