@@ -10,7 +10,6 @@ the `hexmesh` CLI reaches them with `--server ipv4:A,B,C --lb round_robin`. Call
 are read from each one's hexmesh_calls_total. Prints "N passed, M failed" and exits non-zero
 when a check fails.
 """
-import argparse
 import concurrent.futures
 import os
 import re
@@ -193,15 +192,5 @@ def case_max_connection_age(c):
 CASES = {name[len("case_"):]: fn for name, fn in globals().items() if name.startswith("case_")}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cli", required=True)
-    ap.add_argument("--server", required=True)
-    ap.add_argument("--work", required=True)
-    ap.add_argument("case", choices=sorted(CASES))
-    args = ap.parse_args()
-    st.run_case(args, CASES[args.case])
-
-
 if __name__ == "__main__":
-    main()
+    st.main(__doc__, CASES)

@@ -10,7 +10,6 @@ second, unrelated CA are made with /usr/bin/openssl at test time in DIR/pki. The
 run on free loopback ports (server_test.py's harness); the `hexmesh` CLI is the client.
 Prints "N passed, M failed" and exits non-zero when a check fails.
 """
-import argparse
 import json
 import os
 import signal
@@ -360,15 +359,5 @@ def case_bad_flags(c):
 CASES = {name[len("case_"):]: fn for name, fn in globals().items() if name.startswith("case_")}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cli", required=True)
-    ap.add_argument("--server", required=True)
-    ap.add_argument("--work", required=True)
-    ap.add_argument("case", choices=sorted(CASES))
-    args = ap.parse_args()
-    st.run_case(args, CASES[args.case])
-
-
 if __name__ == "__main__":
-    main()
+    st.main(__doc__, CASES)

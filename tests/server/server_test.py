@@ -775,14 +775,17 @@ def case_cli_usage(c):
 CASES = {name[len("case_"):]: fn for name, fn in globals().items() if name.startswith("case_")}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(doc=__doc__, cases=None):
+    """The command line of every e2e file: --cli, --server, --work and the case to run.
+    `cases` maps names to case functions (default: this file's)."""
+    cases = CASES if cases is None else cases
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cli", required=True)
     ap.add_argument("--server", required=True)
     ap.add_argument("--work", required=True)
-    ap.add_argument("case", choices=sorted(CASES))
+    ap.add_argument("case", choices=sorted(cases))
     args = ap.parse_args()
-    run_case(args, CASES[args.case])
+    run_case(args, cases[args.case])
 
 
 def run_case(args, fn):
