@@ -10,6 +10,8 @@ PACKAGES=(
   libeigen3-dev libspdlog-dev libgtest-dev libcli11-dev prometheus-cpp-dev
   python3-meshio python3-numpy gmsh python3-gmsh python3-grpcio python3-grpc-tools
   openssl  # tests/server/security_test.py makes its CA and certificates with it
+  python3-ezdxf  # tests/io/check_geometry_readers.py makes its DXF files with it
+  clang libclang-rt-dev  # tests/fuzz: libFuzzer (-fsanitize=fuzzer) for the geometry readers
 )
 # The container test (deploy/test-container.sh): podman with runc, debootstrap for the base
 # image. Left out with HEXMESH_DEPS_NO_DEPLOY=1 (the image's own build stage does that).

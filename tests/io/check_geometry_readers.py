@@ -1,0 +1,233 @@
+#!/usr/bin/python3
+"""The geometry readers on files made by ezdxf (DXF) and gmsh (STL), checked against exact
+volumes computed here. Runs tests/io/read_geometry_tool.cpp on each file (it reads, runs
+CheckSurface and prints JSON figures).
+
+  check_geometry_readers.py --tool build/tests/io/hexmesh_read_geometry_tool --out DIR
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+
+import ezdxf
+import gmsh
+
+FAILURES = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        FAILURES.append(what)
+
+
+def run(tool, fmt, path, *flags):
+    p = subprocess.run([tool, fmt, path, *flags], capture_output=True, text=True, timeout=120)
+    try:
+        out = json.loads(p.stdout)
+    except json.JSONDecodeError:
+        raise SystemExit(f"{path}: tool printed no JSON (exit {p.returncode}): {p.stdout!r} {p.stderr!r}")
+    return p.returncode, out
+
+
+def body(out, name):
+    for b in out["bodies"]:
+        if b["name"].upper() == name.upper():
+            return b
+    raise SystemExit(f"no body {name} in {out}")
+
+
+# ---------------------------------------------------------------- DXF files
+
+def cube_faces(msp, lo, hi, layer):
+    x0, y0, z0 = lo
+    x1, y1, z1 = hi
+    v = [(x0, y0, z0), (x1, y0, z0), (x0, y1, z0), (x1, y1, z0),
+         (x0, y0, z1), (x1, y0, z1), (x0, y1, z1), (x1, y1, z1)]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    for q in quads:
+        msp.add_3dface([v[i] for i in q], dxfattribs={"layer": layer})
+    return v, quads
+
+
+def make_dxfs(out):
+    files = {}
+    # 1. a 3DFACE box, 2 x 3 x 4 m, with a TEXT and a LINE that are not bodies.
+    for units, name in ((6, "box_m"), (4, "box_mm")):
+        doc = ezdxf.new("R2010")
+        doc.header["$INSUNITS"] = units
+        msp = doc.modelspace()
+        cube_faces(msp, (1, 2, 3), (3, 5, 7), "BOX")
+        msp.add_text("not a body", dxfattribs={"layer": "BOX"})
+        msp.add_line((0, 0, 0), (1, 1, 1), dxfattribs={"layer": "BOX"})
+        path = os.path.join(out, name + ".dxf")
+        doc.saveas(path)
+        files[name] = path
+    # 2. 2.5D bodies: a racetrack-ish LWPOLYLINE (one half-circle end, bulge 1) with
+    # thickness and elevation, a CIRCLE with thickness, and one along +X.
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0, 0, 0, 0), (20, 0, 0, 0, 1), (20, 10, 0, 0, 0), (0, 10, 0, 0, 0)],
+                       format="xyseb", close=True,
+                       dxfattribs={"layer": "COIL", "thickness": 5, "elevation": 2})
+    msp.add_circle((1, 2, 3), radius=4, dxfattribs={"layer": "CORE", "thickness": 10})
+    msp.add_circle((0, 0, 0), radius=1, dxfattribs={"layer": "ROD", "thickness": 6, "extrusion": (1, 0, 0)})
+    msp.add_text("label", dxfattribs={"layer": "NOTES"})
+    path = os.path.join(out, "prisms.dxf")
+    doc.saveas(path)
+    files["prisms"] = path
+    path = os.path.join(out, "prisms_binary.dxf")
+    doc.saveas(path, fmt="bin")
+    files["prisms_binary"] = path
+    # 3. MESH and a POLYFACE, each a unit cube (ezdxf's new documents say metres: mm here).
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4
+    msp = doc.modelspace()
+    v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (0, 0, 1), (1, 0, 1), (0, 1, 1), (1, 1, 1)]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    mesh = msp.add_mesh(dxfattribs={"layer": "MESHCUBE"})
+    with mesh.edit_data() as data:
+        data.vertices = v
+        data.faces = quads
+    pface = msp.add_polyface(dxfattribs={"layer": "PFACE"})
+    pface.append_faces([[(x + 5, y, z) for (x, y, z) in (v[i] for i in q)] for q in quads])
+    pface.optimize()
+    path = os.path.join(out, "meshes.dxf")
+    doc.saveas(path)
+    files["meshes"] = path
+    # 4. nothing supported at all.
+    doc = ezdxf.new("R2010")
+    doc.modelspace().add_text("only text")
+    doc.modelspace().add_line((0, 0), (1, 1))
+    path = os.path.join(out, "nothing.dxf")
+    doc.saveas(path)
+    files["nothing"] = path
+    return files
+
+
+def check_dxf(tool, files, chord):
+    for name, scale in (("box_m", 1e9), ("box_mm", 1.0)):
+        rc, out = run(tool, "dxf", files[name])
+        check(rc == 0, f"{name}: read and checked ({out.get('error', '')})")
+        if rc:
+            continue
+        b = body(out, "BOX")
+        check(abs(b["volume"] - 24 * scale) <= 1e-9 * 24 * scale, f"{name}: volume {b['volume']} == {24 * scale}")
+        check(b["triangles"] == 12, f"{name}: 12 triangles ({b['triangles']})")
+        lin = 1000.0 if name == "box_m" else 1.0
+        check(b["bbox"] == [1 * lin, 2 * lin, 3 * lin, 3 * lin, 5 * lin, 7 * lin], f"{name}: bbox {b['bbox']}")
+        w = " ".join(out["warnings"])
+        check("TEXT x1" in w and "LINE x1" in w, f"{name}: TEXT and LINE counted in the warnings: {out['warnings']}")
+    # metres out: the m file gives 24, the mm one 24e-9.
+    rc, out = run(tool, "dxf", files["box_m"], "--unit-mm", "1000")
+    check(rc == 0 and abs(body(out, "BOX")["volume"] - 24) < 1e-12, "box_m with output unit m: volume 24")
+    rc, out = run(tool, "dxf", files["box_mm"], "--scale", "0.5")
+    check(rc == 0 and abs(body(out, "BOX")["volume"] - 3) < 1e-12, "box_mm with scale 0.5: volume 3")
+
+    for name in ("prisms", "prisms_binary"):
+        rc, out = run(tool, "dxf", files[name], "--chord", str(chord))
+        check(rc == 0, f"{name}: read and checked ({out.get('error', '')})")
+        if rc:
+            continue
+        coil = body(out, "COIL")
+        exact = 5 * (20 * 10 + math.pi * 5 ** 2 / 2)
+        slack = 5 * (math.pi * 5) * chord  # height x arc length x chord tolerance
+        check(exact - slack <= coil["volume"] <= exact,
+              f"{name}: LWPOLYLINE prism volume {coil['volume']} within [{exact - slack}, {exact}]")
+        check(coil["bbox"][2] == 2 and coil["bbox"][5] == 7, f"{name}: elevation 2, thickness 5: z {coil['bbox'][2::3]}")
+        check(abs(coil["bbox"][3] - 25) < chord, f"{name}: the arc reaches x = 25 ({coil['bbox'][3]})")
+        core = body(out, "CORE")
+        exact = 10 * math.pi * 16
+        slack = 10 * (2 * math.pi * 4) * chord
+        check(exact - slack <= core["volume"] <= exact,
+              f"{name}: CIRCLE cylinder volume {core['volume']} within [{exact - slack}, {exact}]")
+        check(core["bbox"][2] == 3 and core["bbox"][5] == 13, f"{name}: cylinder z from 3 to 13 ({core['bbox']})")
+        rod = body(out, "ROD")
+        check(abs(rod["bbox"][0]) < 1e-12 and abs(rod["bbox"][3] - 6) < 1e-12,
+              f"{name}: the +X cylinder runs along x from 0 to 6 ({rod['bbox']})")
+        w = " ".join(out["warnings"])
+        check("TEXT x1" in w, f"{name}: the TEXT is counted: {out['warnings']}")
+        check(out["insunits"] == 4 and out["scale"] == 1, f"{name}: $INSUNITS 4 (mm), scale 1")
+    rc, out = run(tool, "dxf", files["prisms"], "--layer", "core")
+    check(rc == 0 and [b["name"] for b in out["bodies"]] == ["CORE"], "layer filter: only CORE")
+    rc, out = run(tool, "dxf", files["prisms"], "--layer", "nope")
+    check(rc == 1 and "on layer 'nope'" in out["error"], f"unknown layer: {out.get('error')}")
+
+    rc, out = run(tool, "dxf", files["meshes"])
+    check(rc == 0, f"meshes: read and checked ({out.get('error', '')})")
+    if rc == 0:
+        check(abs(body(out, "MESHCUBE")["volume"] - 1) < 1e-12, "MESH cube: volume 1")
+        check(abs(body(out, "PFACE")["volume"] - 1) < 1e-12, "POLYFACE cube: volume 1")
+    rc, out = run(tool, "dxf", files["nothing"])
+    check(rc == 1 and "no supported entity" in out["error"] and "TEXT x1" in out["error"],
+          f"DXF without bodies: {out.get('error')}")
+
+
+# ---------------------------------------------------------------- STL files (gmsh)
+
+def make_stls(out):
+    gmsh.initialize(["gmsh", "-v", "0"])
+    files = {}
+    shapes = {
+        "box": lambda: gmsh.model.occ.addBox(0, 0, 0, 2, 3, 4),
+        "cylinder": lambda: gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 10, 3),
+        "sphere": lambda: gmsh.model.occ.addSphere(1, 1, 1, 2),
+    }
+    for name, make in shapes.items():
+        for binary in (0, 1):
+            gmsh.model.add(name)
+            make()
+            gmsh.model.occ.synchronize()
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
+            gmsh.model.mesh.generate(2)
+            gmsh.option.setNumber("Mesh.Binary", binary)
+            path = os.path.join(out, f"{name}_{'bin' if binary else 'ascii'}.stl")
+            gmsh.write(path)
+            files[(name, binary)] = path
+            gmsh.model.remove()
+    gmsh.finalize()
+    return files
+
+
+def check_stl(tool, files):
+    exact = {"box": 24.0, "cylinder": math.pi * 9 * 10, "sphere": 4 / 3 * math.pi * 8}
+    for (name, binary), path in files.items():
+        rc, out = run(tool, "stl", path)
+        check(rc == 0, f"{os.path.basename(path)}: read and checked ({out.get('error', '')})")
+        if rc:
+            continue
+        v = out["bodies"][0]["volume"]
+        rel = 1e-6 if name == "box" else 0.02  # gmsh's float32 STL; the round ones are faceted
+        check(abs(v - exact[name]) <= rel * exact[name], f"{os.path.basename(path)}: volume {v} ~ {exact[name]}")
+    # A truncated binary STL.
+    data = open(files[("box", 1)], "rb").read()
+    path = os.path.join(os.path.dirname(files[("box", 1)]), "truncated.stl")
+    open(path, "wb").write(data[:-10])
+    rc, out = run(tool, "stl", path)
+    check(rc == 1 and f"but the input has {len(data) - 10} bytes" in out["error"], f"truncated STL: {out.get('error')}")
+    open(path, "wb").write(b"")
+    rc, out = run(tool, "stl", path)
+    check(rc == 1 and "empty input" in out["error"], f"empty STL: {out.get('error')}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tool", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--chord", type=float, default=0.01)
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    check_dxf(a.tool, make_dxfs(a.out), a.chord)
+    check_stl(a.tool, make_stls(a.out))
+    if FAILURES:
+        print(f"{len(FAILURES)} check(s) failed", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
