@@ -38,11 +38,12 @@ class OutBuffer {
   }
   // Formats items [0, n) as text, in order: format(i, p) writes item i at p (at most
   // max_bytes) and returns the end. Blocks of items are formatted on up to two threads into
-  // their own buffers (a few MB at a time), then appended in order, so the bytes are the
+  // their own buffers (about 1 MiB each), then appended in order, so the bytes are the
   // same as a serial loop's. ASCII writing is mostly number formatting, which this halves.
   template <class Format>
   void FormatItems(std::size_t n, std::size_t max_bytes, Format&& format) {
-    constexpr std::size_t kBlock = 32768;
+    // About 1 MiB of text a block (the buffers are sized for the longest items).
+    const std::size_t kBlock = std::max<std::size_t>(1024, (std::size_t{1} << 20) / std::max<std::size_t>(max_bytes, 1));
     constexpr int kWorkers = 2;
     if (n < 2 * kBlock) {
       for (std::size_t i = 0; i < n; ++i) {

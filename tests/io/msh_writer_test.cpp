@@ -300,16 +300,16 @@ TEST(WriteMsh, GridWithThreeMaterialsRoundTripsInBothEncodings) {
   }
 }
 
-// Big enough (> 65536 nodes and hexes) that the ASCII sections are formatted in parallel
+// Big enough (> 100k nodes and hexes) that the ASCII sections are formatted in parallel
 // blocks: the text must still parse back to the mesh, in order, with irregular doubles.
 TEST(WriteMsh, BigGridRoundTripsInBothEncodings) {
   std::vector<double> xs, ys, zs;
-  for (int i = 0; i <= 60; ++i) xs.push_back(i / 7.0);
+  for (int i = 0; i <= 80; ++i) xs.push_back(i / 7.0);
   for (int i = 0; i <= 50; ++i) ys.push_back(-1.0 + i * 0.013);
   for (int i = 0; i <= 30; ++i) zs.push_back(1e3 + i / 3.0);
   const HexMesh mesh = testing::MakeGridMesh(
       xs, ys, zs, [](int i, int j, int k) { return (i + 2 * j + 3 * k) % 5 == 0 ? 2 : 1; }, {{1, "air"}, {2, "iron"}});
-  ASSERT_GT(mesh.hex_count(), 65536u);
+  ASSERT_GT(mesh.hex_count(), 100000u);
   for (MshEncoding e : {MshEncoding::kAscii, MshEncoding::kBinary}) {
     SCOPED_TRACE(e == MshEncoding::kAscii ? "ascii" : "binary");
     ExpectMatchesMesh(Parse(Write(mesh, e), e == MshEncoding::kBinary), mesh);
