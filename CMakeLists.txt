@@ -5,6 +5,9 @@ project(hexmesh VERSION 0.1.0 LANGUAGES CXX)
 # downloaded at configure or build time.
 option(HEXMESH_WERROR "Treat compiler warnings as errors" OFF)
 option(HEXMESH_BUILD_TESTS "Build the unit and integration tests" ON)
+# libFuzzer targets of the geometry readers in this build (tests/fuzz; needs clang). Off by
+# default: the ctest fuzz.libfuzzer_bounded builds them with clang in a separate directory.
+option(HEXMESH_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

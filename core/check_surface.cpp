@@ -330,6 +330,22 @@ Result<SurfaceReport> CheckSurface(TriangleSurface& s, const SurfaceCheckOptions
       w.input_index.push_back(t);
     }
     s.triangles = std::move(tris);
+    if (rep.dropped_degenerate > 0) {
+      // Vertices used only by dropped triangles go too (keeping the sorted order).
+      std::vector<std::uint32_t> keep(s.vertex_count(), 0);
+      for (std::uint32_t v : s.triangles) keep[v] = 1;
+      std::uint32_t next = 0;
+      for (std::size_t v = 0; v < keep.size(); ++v) {
+        const std::uint32_t id = next;
+        if (keep[v]) {
+          for (int a = 0; a < 3; ++a) s.vertices[3 * std::size_t{id} + a] = s.vertices[3 * v + a];
+          ++next;
+        }
+        keep[v] = id;
+      }
+      s.vertices.resize(3 * std::size_t{next});
+      for (std::uint32_t& v : s.triangles) v = keep[v];
+    }
     if (rep.merged_vertices > 0)
       rep.notes.push_back("merged " + std::to_string(rep.merged_vertices) + " coincident vertices");
     if (unreferenced > 0) rep.notes.push_back("removed " + std::to_string(unreferenced) + " unreferenced vertices");
@@ -412,7 +428,7 @@ Result<SurfaceReport> CheckSurface(TriangleSurface& s, const SurfaceCheckOptions
         for (int k = 0; k < 3; ++k) inc[fill[s.triangles[3 * t + k]]++] = static_cast<std::uint32_t>(t);
     }
     // Union-find on the link vertices (local ids by sorting).
-    std::vector<std::uint32_t> link, parent;
+    std::vector<std::uint32_t> link, parent, ids;
     for (std::size_t v = 0; v < nvv; ++v) {
       link.clear();
       for (std::uint32_t i = first[v]; i < first[v + 1]; ++i) {
@@ -420,7 +436,7 @@ Result<SurfaceReport> CheckSurface(TriangleSurface& s, const SurfaceCheckOptions
         for (int k = 0; k < 3; ++k)
           if (tv[k] != v) link.push_back(tv[k]);
       }
-      std::vector<std::uint32_t> ids(link);
+      ids.assign(link.begin(), link.end());
       std::sort(ids.begin(), ids.end());
       ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
       parent.resize(ids.size());

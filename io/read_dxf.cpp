@@ -331,19 +331,21 @@ struct Reader {
     return *v;
   }
 
-  Status Common(Entity& e) const {
+  // Layer and handle; with `numeric`, thickness and extrusion too (only for the entities
+  // made into bodies: a malformed number in an unsupported entity is not an error).
+  Status Common(Entity& e, bool numeric = true) const {
     for (std::size_t i = e.begin + 1; i < e.end; ++i) {
       const int c = gs.g[i].code;
       if (c == 8) e.layer = std::string(detail::Trim(gs.g[i].value));
       else if (c == 5) e.handle = std::string(detail::Trim(gs.g[i].value));
-      else if (c == 39 || c == 210 || c == 220 || c == 230) {
+      else if (numeric && (c == 39 || c == 210 || c == 220 || c == 230)) {
         auto d = Num_(e, i);
         if (!d) return d.error();
         if (c == 39) e.thickness = *d;
         else e.extrusion[(c - 210) / 10] = *d;
       }
     }
-    if (!(e.extrusion.norm() > 0)) return Bad(e, "the extrusion direction (210/220/230) is zero");
+    if (numeric && !(e.extrusion.norm() > 0)) return Bad(e, "the extrusion direction (210/220/230) is zero");
     return {};
   }
 
@@ -668,7 +670,9 @@ struct Reader {
         continue;
       }
       Entity e{i, entity_end(i), type};
-      if (auto s = Common(e); !s) return s;
+      const bool supported =
+          type == "3DFACE" || type == "LWPOLYLINE" || type == "POLYLINE" || type == "CIRCLE" || type == "MESH";
+      if (auto s = Common(e, supported); !s) return s;
       std::vector<Entity> vertices;
       std::size_t next = e.end;
       if (type == "POLYLINE") {  // its VERTEX entities up to SEQEND

@@ -352,3 +352,26 @@ TEST(ExactPredicates, NearlyCollinearPointsWhereDoublesFail) {
 
 }  // namespace
 }  // namespace hexmesh
+
+namespace hexmesh {
+namespace {
+
+// Found by fuzz_check_surface: a vertex used only by a dropped degenerate triangle stayed
+// in the output, so a second check renumbered the vertices.
+TEST(CheckSurface, VerticesOfDroppedTrianglesAreRemoved) {
+  TriangleSurface s;
+  AddBox(s, {0, 0, 0}, {1, 1, 1});
+  const std::uint32_t far = s.add_vertex(2, 0, 0);  // collinear with vertices 0 and 1
+  s.add_triangle(0, 1, far);
+  auto r = CheckSurface(s, {}, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->dropped_degenerate, 1u);
+  EXPECT_EQ(s.vertex_count(), 8u);
+  TriangleSurface again = s;
+  ASSERT_TRUE(CheckSurface(again, {}, {}).ok());
+  EXPECT_EQ(again.triangles, s.triangles);
+  EXPECT_EQ(again.vertices, s.vertices);
+}
+
+}  // namespace
+}  // namespace hexmesh

@@ -329,6 +329,14 @@ TEST(ReadDxf, PolyfaceTetrahedron) {
   EXPECT_NEAR(Volume(r->layers[0].surface), 1.0 / 6, 1e-15);
 }
 
+TEST(ReadDxf, MalformedUnsupportedEntityIsCountedNotAnError) {
+  const std::string d = Dxf("", CubeFaces("A") + "0\nTEXT\n39\nabc\n210\n0\n220\n0\n230\n0\n");
+  auto r = ReadDxf(d, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->warnings.size(), 2u);
+  EXPECT_EQ(r->warnings[1], "unsupported DXF entities ignored: TEXT x1");
+}
+
 class ReadDxfBad : public ::testing::TestWithParam<BadInput> {};
 TEST_P(ReadDxfBad, Names) {
   auto r = ReadDxf(GetParam().data, {}, "in.dxf");

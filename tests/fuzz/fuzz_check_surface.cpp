@@ -1,0 +1,49 @@
+// libFuzzer target: CheckSurface on surfaces decoded from bytes. Byte 0: vertex count
+// (4..67) and coordinate mode; then 3 coordinates per vertex, one byte each on a coarse
+// grid (many coincident, collinear and coplanar points: the exact predicates' hard cases)
+// or two bytes each in fine mode; then triangle index triples (mod the vertex count) from
+// the remaining bytes. Special byte values give NaN, infinity and huge coordinates.
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "tests/fuzz/fuzz_targets.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  const unsigned nv = 4 + (data[0] & 63);
+  const bool fine = data[0] & 64;
+  std::size_t pos = 1;
+  hexmesh::TriangleSurface s;
+  const auto coord = [&]() -> double {
+    if (fine) {
+      if (pos + 2 > size) return 0;
+      const std::int16_t v = static_cast<std::int16_t>(data[pos] | (data[pos + 1] << 8));
+      pos += 2;
+      return v / 1000.0 + 1e-7 * (v & 7);
+    }
+    if (pos >= size) return 0;
+    const std::int8_t b = static_cast<std::int8_t>(data[pos++]);
+    if (b == -128) return std::numeric_limits<double>::quiet_NaN();
+    if (b == 127) return 1e12;
+    if (b == -127) return -HUGE_VAL;
+    return b / 4.0;
+  };
+  for (unsigned v = 0; v < nv; ++v) {
+    const double x = coord(), y = coord(), z = coord();
+    s.add_vertex(x, y, z);
+  }
+  while (pos + 3 <= size && s.triangle_count() < 4000) {
+    s.add_triangle(data[pos] % nv, data[pos + 1] % nv, data[pos + 2] % nv);
+    pos += 3;
+  }
+  if (pos < size && data[pos] == 0xFF) s.triangles.push_back(nv + 5);  // a broken array
+  auto r = hexmesh::CheckSurface(s, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
+  if (r.ok()) {
+    // A surface that passed must pass again unchanged and stay outward.
+    hexmesh::TriangleSurface again = s;
+    auto r2 = hexmesh::CheckSurface(again, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
+    if (!r2.ok() || r2->flipped || again.triangles != s.triangles || !(r->signed_volume > 0)) __builtin_trap();
+  }
+  return 0;
+}
