@@ -1,5 +1,6 @@
 // The pipeline driver: the stages of pipeline.h in order, each timed.
 #include <chrono>
+#include <cstdio>
 #include <exception>
 #include <thread>
 
@@ -7,6 +8,12 @@
 
 namespace hexmesh {
 namespace {
+
+std::string Fixed(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
 
 class StageClock {
  public:
@@ -74,6 +81,14 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   auto mesh = BuildMesh(model, planned.value(), ctx);
   if (!mesh) return mesh.error();
   clock.Lap("build");
+  auto improved = ImproveQuality(mesh.value(), options.improve, ctx);
+  if (!improved) return improved.error();
+  clock.Lap("improve");
+  ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved->min_sj_before) + " -> " +
+                                Fixed(improved->min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +
+                                " " + std::to_string(improved->hexes_below_target_before) + " -> " +
+                                std::to_string(improved->hexes_below_target_after) + ", " +
+                                std::to_string(improved->nodes_moved) + " nodes moved");
   if (ctx.cancelled()) return Cancelled("cancelled before measuring quality");
   ctx.report("quality", 0.0, "measuring");
   MeshResult out;
@@ -89,6 +104,13 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   out.refinement = planned->figures;
   out.mesh = std::move(mesh.value());
   out.quality.stage_seconds = std::move(seconds);
+  out.improve = improved.value();
+  if (out.improve.hexes_below_target_after > 0)
+    out.quality.warnings.push_back(
+        std::to_string(out.improve.hexes_below_target_after) + " hexes stay below the scaled-Jacobian target " +
+        Fixed(options.improve.target_min_sj) + " after quality improvement (min " + Fixed(out.improve.min_sj_before) +
+        " -> " + Fixed(out.improve.min_sj_after) +
+        "): very thin DRM intervals stretch the base cells; fewer divisions there or moved planes (--drm) help");
   for (const LostVolume& lost : out.recognition.lost)
     out.quality.warnings.push_back("body \"" + lost.body + "\" (bodies[" + std::to_string(lost.body_index) +
                                    "]) lost volume in shape recognition: " + std::to_string(lost.exact_volume) +

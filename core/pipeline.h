@@ -2,7 +2,7 @@
 // figures, and a short driver (GenerateMesh) that runs them in order.
 //
 //   ValidateModel -> RecognizeShapes -> [ApplyDrmEdits] -> PlanRefinement -> BuildMesh
-//                 -> MeasureQuality
+//                 -> ImproveQuality (core/improve_quality.h) -> MeasureQuality
 //
 // Paper: Nagakura, Noguchi, Yamashita, Cingoski, "Automatic Hexahedral Mesh Generation for FEM
 // Using Shape Recognition Technique and Tree Method", IEEE Trans. Magn. 38(2), 2002.
@@ -17,6 +17,7 @@
 
 #include "core/divided_model.h"
 #include "core/hex_mesh.h"
+#include "core/improve_quality.h"
 #include "core/model.h"
 #include "core/quality.h"
 #include "core/result.h"
@@ -113,6 +114,7 @@ struct GenerateOptions {
   RefineOptions refine;
   std::optional<DividedModel> drm_edits;  // the user's edited DRM, if any
   std::uint64_t max_elements_cap = 0;      // a caller-wide cap (server); 0 = none
+  ImproveOptions improve;                  // the quality-improvement stage after BuildMesh
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures
@@ -123,11 +125,12 @@ struct MeshResult {
   RefinementFigures refinement;
   HexMesh mesh;
   QualityReport quality;
+  ImproveFigures improve;  // what ImproveQuality did (min scaled Jacobian before/after, ...)
 };
 
 // The driver: runs the stages above in order, timing each into quality.stage_seconds
-// ("recognize", "refine", "build", "quality"; the hook's time is the caller's to report, as
-// it overlaps "quality").
+// ("recognize", "refine", "build", "improve", "quality"; the hook's time is the caller's to
+// report, as it overlaps "quality").
 Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options,
                                 const RunContext& ctx);
 

@@ -322,3 +322,32 @@ TEST(ImproveQuality, RandomThinIntervalModels) {
 
 }  // namespace
 }  // namespace hexmesh
+
+namespace hexmesh {
+namespace {
+
+// GenerateMesh runs the stage between BuildMesh and MeasureQuality and reports it.
+TEST(ImproveQuality, GenerateMeshRunsItBeforeMeasuring) {
+  const Model m = testing::ECoreModel(false);
+  GenerateOptions off;
+  off.improve.mode = ImproveMode::kOff;
+  const auto plain = GenerateMesh(m, off, {});
+  const auto improved = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(plain.ok() && improved.ok());
+  EXPECT_LT(plain->quality.scaled_jacobian.min, kRequiredMinSj) << "the case must need work";
+  EXPECT_NEAR(improved->improve.min_sj_before, plain->quality.scaled_jacobian.min, 1e-12);
+  EXPECT_NEAR(improved->improve.min_sj_after, improved->quality.scaled_jacobian.min, 1e-12);
+  EXPECT_GT(improved->quality.scaled_jacobian.min, kRequiredMinSj);
+  EXPECT_GT(improved->improve.nodes_moved, 0u);
+  EXPECT_EQ(improved->mesh.hexes, plain->mesh.hexes);
+  ASSERT_EQ(improved->quality.materials.size(), plain->quality.materials.size());
+  for (std::size_t i = 0; i < plain->quality.materials.size(); ++i)
+    EXPECT_NEAR(improved->quality.materials[i].volume, plain->quality.materials[i].volume,
+                1e-9 * plain->quality.materials[i].volume);
+  bool timed = false;
+  for (const auto& [stage, s] : improved->quality.stage_seconds) timed = timed || stage == "improve";
+  EXPECT_TRUE(timed);
+}
+
+}  // namespace
+}  // namespace hexmesh

@@ -40,7 +40,7 @@ TEST(GenerateMesh, ECoreModelIsSound) {
   const Model m = testing::ECoreModel(false);
   const auto r = GenerateMesh(m, {}, {});
   ASSERT_TRUE(r.ok()) << r.error().message;
-  ExpectSound(m, *r, 0.25);
+  ExpectSound(m, *r, 0.3);  // issue 2's bar (1.9:1 base cells; ImproveQuality lifts them)
   // Regions named by the first body of each material.
   ASSERT_EQ(r->mesh.regions.size(), 3u);
   EXPECT_EQ(r->mesh.regions[0].name, "air");
@@ -214,7 +214,7 @@ TEST(GenerateMeshHooks, SeeThePlanAndTheBuiltMesh) {
   EXPECT_EQ(plain->quality.scaled_jacobian.min, r->quality.scaled_jacobian.min);
   std::vector<std::string> stages;
   for (const auto& s : r->quality.stage_seconds) stages.push_back(s.first);
-  EXPECT_EQ(stages, (std::vector<std::string>{"recognize", "refine", "build", "quality"}));
+  EXPECT_EQ(stages, (std::vector<std::string>{"recognize", "refine", "build", "improve", "quality"}));
 }
 
 TEST(GenerateMeshHooks, HookErrorEndsTheRun) {
