@@ -93,7 +93,27 @@ bool SegmentMeetsTriangle(const double* p, const double* q, const double* a, con
 // Two closed triangles meet iff an edge of one meets the other (in the non-coplanar case
 // the intersection is a segment whose ends lie on edges; in the coplanar case the
 // boundaries cross or one triangle contains the other).
+bool AllSameStrictSide(int a, int b, int c) { return (a > 0 && b > 0 && c > 0) || (a < 0 && b < 0 && c < 0); }
+
 bool TrianglesMeet(const double* const t[3], const double* const u[3]) {
+  // Quick exits: one triangle strictly on one side of the other's plane.
+  const int su[3] = {Orient3d(t[0], t[1], t[2], u[0]), Orient3d(t[0], t[1], t[2], u[1]),
+                     Orient3d(t[0], t[1], t[2], u[2])};
+  if (AllSameStrictSide(su[0], su[1], su[2])) return false;
+  if (su[0] == 0 && su[1] == 0 && su[2] == 0) {  // coplanar: in 2D
+    const int drop = DropAxis(t[0], t[1], t[2]);
+    P2 a[3], b[3];
+    for (int k = 0; k < 3; ++k) a[k] = Project(t[k], drop), b[k] = Project(u[k], drop);
+    if (Orient2d(a[0].c, a[1].c, a[2].c) < 0) std::swap(a[1], a[2]);
+    if (Orient2d(b[0].c, b[1].c, b[2].c) < 0) std::swap(b[1], b[2]);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (SegmentsMeet2(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3])) return true;
+    return InTriangle2(a[0], b[0], b[1], b[2]) || InTriangle2(b[0], a[0], a[1], a[2]);
+  }
+  if (AllSameStrictSide(Orient3d(u[0], u[1], u[2], t[0]), Orient3d(u[0], u[1], u[2], t[1]),
+                        Orient3d(u[0], u[1], u[2], t[2])))
+    return false;
   for (int i = 0; i < 3; ++i) {
     if (SegmentMeetsTriangle(t[i], t[(i + 1) % 3], u[0], u[1], u[2])) return true;
     if (SegmentMeetsTriangle(u[i], u[(i + 1) % 3], t[0], t[1], t[2])) return true;
@@ -139,9 +159,22 @@ bool BadContact(const Work& w, std::size_t t, std::size_t u) {
   if (shared == 0) return TrianglesMeet(pa, pb);
   if (shared >= 3) return true;
   if (shared == 1) {
-    // Only the edges opposite the shared vertex can reach into the other triangle.
-    return SegmentMeetsTriangle(pa[(ia + 1) % 3], pa[(ia + 2) % 3], pb[0], pb[1], pb[2]) ||
-           SegmentMeetsTriangle(pb[(ib + 1) % 3], pb[(ib + 2) % 3], pa[0], pa[1], pa[2]);
+    // Only the edges opposite the shared vertex can reach into the other triangle (each
+    // tested only if its bounding box reaches the other triangle's).
+    const auto boxes_meet = [](const double* p, const double* q, const double* const tri[3]) {
+      for (int k = 0; k < 3; ++k) {
+        const double lo = std::min(p[k], q[k]), hi = std::max(p[k], q[k]);
+        if (hi < std::min({tri[0][k], tri[1][k], tri[2][k]}) || lo > std::max({tri[0][k], tri[1][k], tri[2][k]}))
+          return false;
+      }
+      return true;
+    };
+    const double* a1 = pa[(ia + 1) % 3];
+    const double* a2 = pa[(ia + 2) % 3];
+    const double* b1 = pb[(ib + 1) % 3];
+    const double* b2 = pb[(ib + 2) % 3];
+    return (boxes_meet(a1, a2, pb) && SegmentMeetsTriangle(a1, a2, pb[0], pb[1], pb[2])) ||
+           (boxes_meet(b1, b2, pa) && SegmentMeetsTriangle(b1, b2, pa[0], pa[1], pa[2]));
   }
   // shared == 2: an edge. Improper only if coplanar with both apexes on the same side.
   const int ka = 3 - ia - ja, kb = 3 - ib - jb;
@@ -224,7 +257,8 @@ Status CheckSelfIntersection(Work& w) {
           if (w.ctx.cancelled()) return Cancelled("surface check cancelled");
           w.ctx.report(kStage, 0.5 + 0.5 * static_cast<double>(checked_cells) / static_cast<double>(ncells));
         }
-        for (std::uint32_t i = start[c]; i < start[c + 1]; ++i)
+        for (std::uint32_t i = start[c]; i < start[c + 1]; ++i) {
+          if ((i & 255) == 255 && w.ctx.cancelled()) return Cancelled("surface check cancelled");
           for (std::uint32_t j = i + 1; j < start[c + 1]; ++j) {
             const std::uint32_t t = items[i], u = items[j];
             // Test each pair once: in the first cell both boxes cover.
@@ -239,6 +273,7 @@ Status CheckSelfIntersection(Work& w) {
                                      w.TriText(second) + " meet (they share no edge, or meet beyond it)");
             }
           }
+        }
       }
   return {};
 }

@@ -7,7 +7,9 @@
 // 10x looser than Shewchuk's published bounds, so conservative), and when the value is
 // within the bound, an exact evaluation in floating-point expansion arithmetic: the
 // determinant is written as the sum of products of the raw coordinates (Leibniz formula on
-// [a 1; b 1; c 1] and [a 1; b 1; c 1; d 1]), each product made exact with fused
+// [a 1; b 1; c 1] and [a 1; b 1; c 1; d 1]; or, when the differences to the last point
+// are exact (TwoDiff with no error, the usual case), the 2x2 / 3x3 determinant of the
+// differences), each product made exact with fused
 // multiply-add (TwoProduct), and the terms accumulated without rounding into a
 // non-overlapping expansion (TwoSum / grow-expansion); the sign of an expansion is the sign
 // of its largest component. The exact step is exact as long as no product overflows or
@@ -66,7 +68,33 @@ class Expansion {
 
 inline int Sign(double v) { return v > 0 ? 1 : (v < 0 ? -1 : 0); }
 
+// x - y as hi + lo exactly (TwoDiff).
+inline void TwoDiff(double x, double y, double& hi, double& lo) {
+  hi = x - y;
+  const double bv = x - hi;
+  const double av = hi + bv;
+  lo = (x - av) + (bv - y);
+}
+
+inline int Orient2dLeibniz(const double* a, const double* b, const double* c);
+inline int Orient3dLeibniz(const double* a, const double* b, const double* c, const double* d);
+
 inline int Orient2dExact(const double* a, const double* b, const double* c) {
+  double d[4], err[4];
+  TwoDiff(a[0], c[0], d[0], err[0]);
+  TwoDiff(a[1], c[1], d[1], err[1]);
+  TwoDiff(b[0], c[0], d[2], err[2]);
+  TwoDiff(b[1], c[1], d[3], err[3]);
+  if (err[0] == 0 && err[1] == 0 && err[2] == 0 && err[3] == 0) {  // exact differences: 2 products
+    Expansion e;
+    e.add_product(d[0], d[3], 1.0, 1);
+    e.add_product(d[1], d[2], 1.0, -1);
+    return e.sign();
+  }
+  return Orient2dLeibniz(a, b, c);
+}
+
+inline int Orient2dLeibniz(const double* a, const double* b, const double* c) {
   Expansion e;
   e.add_product(a[0], b[1], 1.0, 1);
   e.add_product(a[0], c[1], 1.0, -1);
@@ -88,7 +116,32 @@ inline int Orient2d(const double* a, const double* b, const double* c) {
 }
 
 inline int Orient3dExact(const double* a, const double* b, const double* c, const double* d) {
-  // det of the 4x4 matrix with rows (p.x, p.y, p.z, 1), by the Leibniz formula.
+  // Usually the differences to d are exact: then det [a-d; b-d; c-d] is 6 products.
+  double m[9];
+  bool exact = true;
+  for (int i = 0; i < 3 && exact; ++i) {
+    const double* p = i == 0 ? a : (i == 1 ? b : c);
+    for (int k = 0; k < 3; ++k) {
+      double lo;
+      TwoDiff(p[k], d[k], m[3 * i + k], lo);
+      if (lo != 0) exact = false;
+    }
+  }
+  if (exact) {
+    Expansion e;
+    e.add_product(m[0], m[4], m[8], 1);
+    e.add_product(m[0], m[5], m[7], -1);
+    e.add_product(m[3], m[7], m[2], 1);
+    e.add_product(m[3], m[8], m[1], -1);
+    e.add_product(m[6], m[1], m[5], 1);
+    e.add_product(m[6], m[2], m[4], -1);
+    return e.sign();
+  }
+  return Orient3dLeibniz(a, b, c, d);
+}
+
+inline int Orient3dLeibniz(const double* a, const double* b, const double* c, const double* d) {
+  // The det of the 4x4 matrix with rows (p.x, p.y, p.z, 1), by the Leibniz formula.
   const double* rows[4] = {a, b, c, d};
   std::array<int, 4> perm = {0, 1, 2, 3};
   Expansion e;

@@ -214,12 +214,16 @@ Ocs MakeOcs(Eigen::Vector3d n) {
 struct Tess {
   double tol = 0.01;  // in file units
   int max_segments = 4096;
+  mutable bool capped = false;  // max_segments kept an arc from meeting the tolerance
   int Segments(double radius, double angle) const {
     const double a = std::fabs(angle);
     const double full = a / (2 * M_PI);
     double n = std::ceil(full * 8);
     if (tol < radius) n = std::max(n, std::ceil(a / (2 * std::acos(1 - tol / radius))));
-    n = std::min(n, std::ceil(full * max_segments));
+    if (n > std::ceil(full * max_segments)) {
+      n = std::ceil(full * max_segments);
+      capped = true;
+    }
     return static_cast<int>(std::max(1.0, std::min(n, 1e6)));
   }
 };
@@ -723,6 +727,10 @@ struct Reader {
       }
       out.warnings.push_back(w);
     }
+    if (tess.capped)
+      out.warnings.push_back("some arcs needed more than " + std::to_string(tess.max_segments) +
+                             " chords per full circle for the chord tolerance: they were limited to that, so their "
+                             "chords stray farther than the tolerance");
     if (fans > 0)
       out.warnings.push_back(std::to_string(fans) + " polygon(s) are not simple and were fan-triangulated, the first in " +
                              first_fan);

@@ -3,6 +3,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <functional>
+#include <queue>
+#include <utility>
 
 #include "core/exact_predicates.h"
 
@@ -59,39 +62,60 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& poly, std::vector<st
     }
     return true;
   };
+  // Clip the ear with the shortest new diagonal first: well-shaped, local triangles (a
+  // convex n-gon is cut ring by ring, not into a fan of slivers from one vertex, which
+  // keeps CheckSurface's bounding-box search near linear). A vertex's ear status changes
+  // when a neighbour is clipped (it is then queued again); when the queue runs dry every
+  // vertex is queued once more, and only a pass that clips nothing is a failure.
   std::size_t remaining = n;
-  std::uint32_t cur = 0;
-  std::size_t since_last = 0;
+  std::vector<std::uint32_t> stamp(n, 0);
+  using Item = std::pair<double, std::pair<std::uint32_t, std::uint32_t>>;  // (diag^2, (vertex, stamp))
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  const auto push = [&](std::uint32_t v) {
+    queue.push({(poly[next[v]] - poly[prev[v]]).squaredNorm(), {v, stamp[v]}});
+  };
+  for (std::uint32_t i = 0; i < n; ++i) push(i);
   std::vector<std::array<std::uint32_t, 3>> tris;
   tris.reserve(n - 2);
+  bool clipped_since_refill = true;
   while (remaining > 3) {
-    if (is_ear(cur)) {
-      const std::uint32_t a = prev[cur], c = next[cur];
-      tris.push_back({a, cur, c});
-      alive[cur] = 0;
-      next[a] = c;
-      prev[c] = a;
-      --remaining;
-      for (std::uint32_t v : {a, c}) {
-        const bool r = orient(prev[v], v, next[v]) <= 0;
-        if (r && !reflex[v]) reflex_list.push_back(v);
-        reflex[v] = r;
-      }
-      if (reflex_list.size() > 2 * remaining + 16) {  // drop dead entries now and then
-        reflex_list.erase(std::remove_if(reflex_list.begin(), reflex_list.end(),
-                                         [&](std::uint32_t v) { return !alive[v] || !reflex[v]; }),
-                          reflex_list.end());
-      }
-      cur = c;
-      since_last = 0;
-    } else {
-      cur = next[cur];
-      if (++since_last > remaining) {
+    if (queue.empty()) {
+      if (!clipped_since_refill) {
         fan();
         return false;
       }
+      clipped_since_refill = false;
+      for (std::uint32_t i = 0; i < n; ++i)
+        if (alive[i]) push(i);
+      continue;
+    }
+    const auto [d2, vs] = queue.top();
+    (void)d2;
+    queue.pop();
+    const std::uint32_t cur = vs.first;
+    if (!alive[cur] || vs.second != stamp[cur] || !is_ear(cur)) continue;
+    const std::uint32_t a = prev[cur], c = next[cur];
+    tris.push_back({a, cur, c});
+    alive[cur] = 0;
+    next[a] = c;
+    prev[c] = a;
+    --remaining;
+    clipped_since_refill = true;
+    for (std::uint32_t v : {a, c}) {
+      const bool r = orient(prev[v], v, next[v]) <= 0;
+      if (r && !reflex[v]) reflex_list.push_back(v);
+      reflex[v] = r;
+      ++stamp[v];
+      push(v);
+    }
+    if (reflex_list.size() > 2 * remaining + 16) {  // drop dead entries now and then
+      reflex_list.erase(std::remove_if(reflex_list.begin(), reflex_list.end(),
+                                       [&](std::uint32_t v) { return !alive[v] || !reflex[v]; }),
+                        reflex_list.end());
     }
   }
+  std::uint32_t cur = 0;
+  while (!alive[cur]) ++cur;
   tris.push_back({prev[cur], cur, next[cur]});
   out.insert(out.end(), tris.begin(), tris.end());
   return true;

@@ -325,6 +325,10 @@ TEST(ExactPredicates, Orient3dMatchesIntegerArithmetic) {
                              m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     const int expect = det > 0 ? 1 : (det < 0 ? -1 : 0);
     ASSERT_EQ(detail::Orient3dExact(p[0], p[1], p[2], p[3]), expect);
+    ASSERT_EQ(detail::Orient3dLeibniz(p[0], p[1], p[2], p[3]), expect);
+    const std::int64_t det2 = (q[0][0] - q[2][0]) * (q[1][1] - q[2][1]) - (q[0][1] - q[2][1]) * (q[1][0] - q[2][0]);
+    ASSERT_EQ(detail::Orient2dLeibniz(p[0], p[1], p[2]), det2 > 0 ? 1 : (det2 < 0 ? -1 : 0));
+    ASSERT_EQ(detail::Orient2dExact(p[0], p[1], p[2]), det2 > 0 ? 1 : (det2 < 0 ? -1 : 0));
     ASSERT_EQ(detail::Orient3d(p[0], p[1], p[2], p[3]), expect);
   }
 }

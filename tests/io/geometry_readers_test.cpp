@@ -316,6 +316,28 @@ TEST(ReadDxf, CircleWithThicknessAlongX) {
   EXPECT_NEAR(c->bbox_max.x(), 5.0, 1e-12);
 }
 
+// A fine circle (4096 chords): the caps are ear-clipped shortest diagonal first, not as a
+// fan of slivers, so CheckSurface stays fast (a fan took ~1 minute here).
+TEST(ReadDxf, FineCylinderChecksQuickly) {
+  const std::string e = "0\nCIRCLE\n8\nC\n10\n0\n20\n0\n30\n0\n40\n1000\n39\n5\n";
+  DxfOptions o;
+  o.chord_tolerance = 3e-4;  // 4056 chords
+  auto r = ReadDxf(Dxf("", e), o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->layers[0].surface.triangle_count(), 4 * 4056u - 4);
+  const double v = Volume(r->layers[0].surface);
+  EXPECT_LE(v, 5 * M_PI * 1e6);
+  EXPECT_GE(v, 5 * M_PI * 1e6 - 5 * 2 * M_PI * 1000 * 3e-4);
+  EXPECT_EQ(r->warnings.size(), 1u);  // no $INSUNITS only
+  // A tolerance that would need more than max_arc_segments chords: capped, with a warning.
+  o.chord_tolerance = 1e-5;
+  r = ReadDxf(Dxf("", e), o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->layers[0].surface.triangle_count(), 4 * 4096u - 4);
+  ASSERT_EQ(r->warnings.size(), 2u);
+  EXPECT_TRUE(Has(r->warnings[1], "more than 4096 chords")) << r->warnings[1];
+}
+
 TEST(ReadDxf, PolyfaceTetrahedron) {
   std::ostringstream e;
   e << "0\nPOLYLINE\n8\nP\n66\n1\n70\n64\n71\n4\n72\n4\n";
