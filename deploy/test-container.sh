@@ -163,9 +163,9 @@ step=build
 build_image=${image%:*}-build:${image##*:}
 build_args=(--pull=never --network host --layers
             --ignorefile "$repo/deploy/Dockerfile.dockerignore" -f "$repo/deploy/Dockerfile"
-            # The build stage runs the unit tests; not the CLI's end-to-end ones (label cli:
-            # minutes, and make test runs them on the host anyway).
-            --build-arg "CTEST_ARGS=${HEXMESH_CTEST_ARGS:--LE container|k8s|cli}")
+            # The build stage runs the unit tests; not the end-to-end ones (labels cli, server,
+            # load, fuzz: minutes, and make test runs them on the host anyway).
+            --build-arg "CTEST_ARGS=${HEXMESH_CTEST_ARGS:--LE container|k8s|cli|server|load|fuzz}")
 [[ $has_server == 0 ]] && build_args+=(--build-arg HEXMESH_ALLOW_NO_SERVER=1)
 log "podman build $image (log: $work/build.log)"
 if ! { "${podman[@]}" build "${build_args[@]}" --target build -t "$build_image" "$repo" &&
