@@ -87,7 +87,7 @@ struct DxfRead {
 //   POLYLINE, polyface      (flag 64) its faces (VERTEX records with 71..74 indices)
 //   POLYLINE, polygon mesh  (flag 16) M x N quads, closed in M / N by flags 1 / 32
 //   MESH                    its faces (subdivision is ignored: level 0 cage)
-//   closed LWPOLYLINE / 2D POLYLINE with a nonzero thickness (39): a prism, the outline
+//   closed LWPOLYLINE / 2D POLYLINE with a nonzero thickness (39): a prism (see holes), the outline
 //                           (bulge arcs tessellated) at the elevation, extruded by the
 //                           thickness along the extrusion direction (210/220/230, the
 //                           arbitrary-axis OCS); caps ear-clipped
@@ -95,7 +95,11 @@ struct DxfRead {
 // Everything else (TEXT, LINE, ARC, open or flat polylines, CIRCLE without thickness,
 // SOLID, 3DSOLID, INSERT, ...) is counted by type in one warning. A file with no supported
 // entity (on the chosen layer) is an error that says what it held.
-// Nested outlines on one layer are not yet made into holes (each is its own body).
+// Holes: closed outlines (LWPOLYLINE, POLYLINE, CIRCLE) of one layer with the same
+// extrusion direction, elevation and thickness are nested even-odd: one inside an outer one
+// is a hole through it, one inside a hole is an island (a solid again). The outlines must
+// not cross or touch (CheckSurface reports it if they do); each cap is triangulated with
+// its holes bridged in. Outlines with another thickness or elevation are separate bodies.
 Result<DxfRead> ReadDxf(std::string_view bytes, const DxfOptions& options, std::string_view source = "DXF");
 Result<DxfRead> ReadDxf(std::istream& in, const DxfOptions& options, std::string_view source = "DXF");
 Result<DxfRead> ReadDxfFile(const std::string& path, const DxfOptions& options);

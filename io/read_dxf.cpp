@@ -248,11 +248,9 @@ void AddBulgeEdge(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, double b
   }
 }
 
-// A prism over a closed OCS outline: z from elevation to elevation + thickness.
-// Returns an error text, empty on success; `warning` set when the cap was fan-triangulated.
-std::string AddPrism(std::vector<Eigen::Vector2d> poly, double elevation, double thickness, const Ocs& ocs,
-                     TriangleSurface& s, bool& fan_warning) {
-  // Remove consecutive duplicates (and a closing point equal to the first).
+// Cleans a closed OCS outline: consecutive duplicates (and a closing point equal to the
+// first) removed, made counterclockwise. Returns an error text, empty on success.
+std::string CleanOutline(std::vector<Eigen::Vector2d>& poly) {
   std::vector<Eigen::Vector2d> p;
   for (const auto& q : poly)
     if (p.empty() || q != p.back()) p.push_back(q);
@@ -261,24 +259,126 @@ std::string AddPrism(std::vector<Eigen::Vector2d> poly, double elevation, double
   const double area = detail::SignedArea(p);
   if (!(area != 0) || !std::isfinite(area)) return "the outline encloses no area";
   if (area < 0) std::reverse(p.begin(), p.end());
-  double z0 = elevation, z1 = elevation + thickness;
-  if (z1 < z0) std::swap(z0, z1);
-  const auto n = static_cast<std::uint32_t>(p.size());
-  const std::uint32_t base = static_cast<std::uint32_t>(s.vertex_count());
-  for (const auto& q : p) s.add_vertex(ocs.ToWcs(q.x(), q.y(), z0));
-  for (const auto& q : p) s.add_vertex(ocs.ToWcs(q.x(), q.y(), z1));
-  std::vector<std::array<std::uint32_t, 3>> cap;
-  if (!detail::TriangulatePolygon(p, cap)) fan_warning = true;
-  for (const auto& t : cap) {
-    s.add_triangle(base + t[0], base + t[2], base + t[1]);          // bottom, facing -z
-    s.add_triangle(base + n + t[0], base + n + t[1], base + n + t[2]);  // top, +z
-  }
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t j = (i + 1) % n;
-    s.add_triangle(base + i, base + j, base + n + j);
-    s.add_triangle(base + i, base + n + j, base + n + i);
-  }
+  poly = std::move(p);
   return {};
+}
+
+// Ray-crossing point-in-polygon (outlines of one layer must not cross or touch).
+bool Inside(const Eigen::Vector2d& q, const std::vector<Eigen::Vector2d>& poly) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const auto& a = poly[i];
+    const auto& b = poly[j];
+    if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y()) + a.x())
+      in = !in;
+  }
+  return in;
+}
+
+// Joins a clockwise hole into the counterclockwise polygon `merged` (points `pts`, entries
+// are point indices) by a bridge from the hole's rightmost vertex to a visible vertex of
+// `merged` (the ray-casting construction); false when no bridge is found.
+bool BridgeHole(const std::vector<Eigen::Vector2d>& pts, std::vector<std::uint32_t>& merged,
+                const std::vector<std::uint32_t>& hole) {
+  std::size_t hm = 0;
+  for (std::size_t k = 1; k < hole.size(); ++k)
+    if (pts[hole[k]].x() > pts[hole[hm]].x()) hm = k;
+  const Eigen::Vector2d m = pts[hole[hm]];
+  double best = HUGE_VAL;
+  std::size_t edge = SIZE_MAX;
+  for (std::size_t i = 0; i < merged.size(); ++i) {
+    const Eigen::Vector2d& a = pts[merged[i]];
+    const Eigen::Vector2d& b = pts[merged[(i + 1) % merged.size()]];
+    if ((a.y() > m.y()) == (b.y() > m.y()) && a.y() != m.y() && b.y() != m.y()) continue;
+    if (a.y() == b.y()) continue;  // horizontal: its ends are tested as the other edges' ends
+    const double x = a.x() + (m.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+    if (x >= m.x() && x < best && std::min(a.y(), b.y()) <= m.y() && m.y() <= std::max(a.y(), b.y())) {
+      best = x;
+      edge = i;
+    }
+  }
+  if (edge == SIZE_MAX) return false;
+  const std::size_t ia = edge, ib = (edge + 1) % merged.size();
+  std::size_t cand = pts[merged[ia]].x() > pts[merged[ib]].x() ? ia : ib;
+  const Eigen::Vector2d hit(best, m.y());
+  const Eigen::Vector2d pc = pts[merged[cand]];
+  if (pc != hit) {
+    // A vertex inside the triangle (m, hit, pc) would block the view: take the one closest
+    // in angle to the ray.
+    double best_tan = HUGE_VAL;
+    for (std::size_t i = 0; i < merged.size(); ++i) {
+      const Eigen::Vector2d& r = pts[merged[i]];
+      if (i == cand || r.x() <= m.x()) continue;
+      const double s1 = (hit - m).x() * (r - m).y() - (hit - m).y() * (r - m).x();
+      const double s2 = (pc - hit).x() * (r - hit).y() - (pc - hit).y() * (r - hit).x();
+      const double s3 = (m - pc).x() * (r - pc).y() - (m - pc).y() * (r - pc).x();
+      const bool inside = (s1 >= 0 && s2 >= 0 && s3 >= 0) || (s1 <= 0 && s2 <= 0 && s3 <= 0);
+      if (!inside) continue;
+      const double t = std::fabs(r.y() - m.y()) / (r.x() - m.x());
+      if (t < best_tan) {
+        best_tan = t;
+        cand = i;
+      }
+    }
+  }
+  std::vector<std::uint32_t> out;
+  out.reserve(merged.size() + hole.size() + 2);
+  out.insert(out.end(), merged.begin(), merged.begin() + static_cast<std::ptrdiff_t>(cand) + 1);
+  for (std::size_t k = 0; k <= hole.size(); ++k) out.push_back(hole[(hm + k) % hole.size()]);
+  out.push_back(merged[cand]);
+  out.insert(out.end(), merged.begin() + static_cast<std::ptrdiff_t>(cand) + 1, merged.end());
+  merged = std::move(out);
+  return true;
+}
+
+// A prism over a counterclockwise outer outline with counterclockwise holes inside it,
+// z from z0 to z1 (z0 < z1) in the OCS. Returns false when a cap had to be fan-triangulated.
+bool AddPrism(const std::vector<Eigen::Vector2d>& outer, const std::vector<const std::vector<Eigen::Vector2d>*>& holes,
+              double z0, double z1, const Ocs& ocs, TriangleSurface& s) {
+  // All ring points in one array: the outer, then each hole reversed (clockwise).
+  std::vector<Eigen::Vector2d> pts(outer);
+  std::vector<std::vector<std::uint32_t>> rings(1);
+  for (std::uint32_t i = 0; i < outer.size(); ++i) rings[0].push_back(i);
+  for (const auto* h : holes) {
+    rings.emplace_back();
+    for (auto it = h->rbegin(); it != h->rend(); ++it) {
+      rings.back().push_back(static_cast<std::uint32_t>(pts.size()));
+      pts.push_back(*it);
+    }
+  }
+  const auto n = static_cast<std::uint32_t>(pts.size());
+  const std::uint32_t base = static_cast<std::uint32_t>(s.vertex_count());
+  for (const auto& q : pts) s.add_vertex(ocs.ToWcs(q.x(), q.y(), z0));
+  for (const auto& q : pts) s.add_vertex(ocs.ToWcs(q.x(), q.y(), z1));
+  for (const auto& ring : rings)
+    for (std::size_t k = 0; k < ring.size(); ++k) {
+      const std::uint32_t i = ring[k], j = ring[(k + 1) % ring.size()];
+      s.add_triangle(base + i, base + j, base + n + j);
+      s.add_triangle(base + i, base + n + j, base + n + i);
+    }
+  // Caps: the holes bridged into the outer, rightmost hole first, then ear clipping.
+  std::vector<std::size_t> order;
+  for (std::size_t r = 1; r < rings.size(); ++r) order.push_back(r);
+  const auto max_x = [&](std::size_t r) {
+    double x = -HUGE_VAL;
+    for (std::uint32_t i : rings[r]) x = std::max(x, pts[i].x());
+    return x;
+  };
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return max_x(a) > max_x(b); });
+  std::vector<std::uint32_t> merged = rings[0];
+  bool ok = true;
+  for (std::size_t r : order) ok = BridgeHole(pts, merged, rings[r]) && ok;
+  std::vector<Eigen::Vector2d> poly;
+  poly.reserve(merged.size());
+  for (std::uint32_t i : merged) poly.push_back(pts[i]);
+  std::vector<std::array<std::uint32_t, 3>> cap;
+  if (!detail::TriangulatePolygon(poly, cap)) ok = false;
+  for (const auto& t : cap) {
+    const std::uint32_t a = merged[t[0]], b = merged[t[1]], c = merged[t[2]];
+    s.add_triangle(base + a, base + c, base + b);          // bottom, facing -z
+    s.add_triangle(base + n + a, base + n + b, base + n + c);  // top, +z
+  }
+  return ok;
 }
 
 double InsunitsToMm(int u, bool& known) {
@@ -290,6 +390,7 @@ double InsunitsToMm(int u, bool& known) {
 }
 
 struct Reader {
+  Reader(const Groups& g, const DxfOptions& o, const std::string& s) : gs(g), opt(o), src(s) {}
   const Groups& gs;
   const DxfOptions& opt;
   const std::string& src;
@@ -431,12 +532,66 @@ struct Reader {
       AddBulgeEdge(pts[i], pts[(i + 1) % pts.size()], bulge[i], tess, poly);
       if (poly.size() > 10'000'000) return Bad(e, "the outline has too many points after arc tessellation");
     }
-    bool fan = false;
-    const std::string err = AddPrism(poly, elevation, e.thickness, MakeOcs(e.extrusion), Layer(e), fan);
-    if (!err.empty()) return Bad(e, err);
-    if (fan && fans++ == 0) first_fan = Describe(e);
+    return AddOutline(e, std::move(poly), elevation);
+  }
+
+  // 2.5D outlines wait until the end of the file: nested ones on one layer, with the same
+  // extrusion direction, elevation and thickness, are holes (even-odd).
+  struct PendingOutline {
+    std::size_t layer;
+    Eigen::Vector3d direction;
+    double z0, z1;
+    std::vector<Eigen::Vector2d> ring;  // counterclockwise
+    std::string where;
+  };
+  std::vector<PendingOutline> pending;
+
+  Status AddOutline(const Entity& e, std::vector<Eigen::Vector2d> poly, double elevation) {
+    if (const std::string err = CleanOutline(poly); !err.empty()) return Bad(e, err);
+    double z0 = elevation, z1 = elevation + e.thickness;
+    if (z1 < z0) std::swap(z0, z1);
+    Layer(e);
+    pending.push_back({layer_index.at(Upper(e.layer)), e.extrusion.normalized(), z0, z1, std::move(poly), Describe(e)});
     return {};
   }
+
+  void BuildPrisms() {
+    std::vector<char> done(pending.size(), 0);
+    for (std::size_t g = 0; g < pending.size(); ++g) {
+      if (done[g]) continue;
+      std::vector<std::size_t> group;
+      for (std::size_t k = g; k < pending.size(); ++k) {
+        const PendingOutline& a = pending[g];
+        const PendingOutline& b = pending[k];
+        if (!done[k] && a.layer == b.layer && a.direction == b.direction && a.z0 == b.z0 && a.z1 == b.z1) {
+          group.push_back(k);
+          done[k] = 1;
+        }
+      }
+      // Depth = how many outlines of the group contain this one; parent = the container one
+      // level up. Even depth: a solid; odd: a hole in its parent.
+      std::vector<int> depth(group.size(), 0);
+      std::vector<std::size_t> parent(group.size(), SIZE_MAX);
+      for (std::size_t i = 0; i < group.size(); ++i)
+        for (std::size_t j = 0; j < group.size(); ++j)
+          if (i != j && Inside(pending[group[i]].ring[0], pending[group[j]].ring)) ++depth[i];
+      for (std::size_t i = 0; i < group.size(); ++i)
+        for (std::size_t j = 0; j < group.size(); ++j)
+          if (i != j && depth[j] == depth[i] - 1 && Inside(pending[group[i]].ring[0], pending[group[j]].ring))
+            parent[i] = j;
+      for (std::size_t i = 0; i < group.size(); ++i) {
+        if (depth[i] % 2 != 0) continue;
+        std::vector<const std::vector<Eigen::Vector2d>*> holes;
+        for (std::size_t j = 0; j < group.size(); ++j)
+          if (depth[j] % 2 == 1 && parent[j] == i) holes.push_back(&pending[group[j]].ring);
+        const PendingOutline& o = pending[group[i]];
+        if (!AddPrism(o.ring, holes, o.z0, o.z1, MakeOcs(o.direction), out.layers[o.layer].surface) && fans++ == 0)
+          first_fan = o.where;
+        if (!holes.empty()) ++holes_made;
+      }
+    }
+  }
+  std::size_t holes_made = 0;
 
   Status Circle(const Entity& e) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
@@ -459,10 +614,7 @@ struct Reader {
     std::vector<Eigen::Vector2d> poly;
     for (int k = 0; k < n; ++k)
       poly.emplace_back(c.x() + r * std::cos(2 * M_PI * k / n), c.y() + r * std::sin(2 * M_PI * k / n));
-    bool fan = false;
-    const std::string err = AddPrism(poly, c.z(), e.thickness, MakeOcs(e.extrusion), Layer(e), fan);
-    if (!err.empty()) return Bad(e, err);
-    return {};
+    return AddOutline(e, std::move(poly), c.z());
   }
 
   Status Mesh(const Entity& e) {
@@ -473,7 +625,7 @@ struct Reader {
       if (code == 92) {
         auto n = Int_(e, i);
         if (!n) return n.error();
-        if (*n < 0 || static_cast<std::size_t>(*n) > (e.end - i) / 3)
+        if (*n < 0 || static_cast<std::size_t>(*n) > (e.end - i - 1) / 3)
           return Bad(e, "vertex count " + std::to_string(*n) + " does not fit the entity", i);
         for (long long k = 0; k < *n; ++k) {
           Eigen::Vector3d p;
@@ -704,6 +856,7 @@ struct Reader {
       i = next;
     }
     if (!saw_entities) return InvalidArgument(src + ": no ENTITIES section in the DXF input");
+    BuildPrisms();
 
     // Units and scale.
     out.insunits = header_units;
@@ -775,7 +928,7 @@ Result<DxfRead> ReadDxf(std::string_view b, const DxfOptions& options, std::stri
   } else {
     if (auto s = TokenizeAscii(b, src, gs); !s) return s.error();
   }
-  Reader r{gs, options, src, {}, {}, {}, {}, {}, 0, {}};
+  Reader r(gs, options, src);
   r.tess.max_segments = std::max(8, std::min(options.max_arc_segments, 1'000'000));
   // The tolerance is in output units; the geometry is in file units until scaled. The
   // scale is known only after the header is read, so read the header's units first.

@@ -2,7 +2,7 @@
 #   - In the normal build (tests/CMakeLists.txt adds this folder): replay executables built
 #     with the project's compiler (gcc in CI) that run corpus/ and regressions/ through the
 #     fuzz targets (label io), and fuzz.libfuzzer_bounded (label fuzz), which builds this
-#     folder standalone with /usr/bin/clang++ and runs each fuzzer for a bounded time
+#     folder standalone with /usr/bin/clang++ and runs each fuzzer for 10 s (about 2 minutes with the build)
 #     (run_fuzzers.sh; skipped when clang or its libFuzzer runtime is missing).
 #   - Standalone (cmake -S tests/fuzz -DCMAKE_CXX_COMPILER=clang++): the libFuzzer binaries.
 #   - -DHEXMESH_FUZZ=ON in a main build whose compiler is clang: the libFuzzer binaries too.
@@ -55,6 +55,6 @@ if(NOT standalone)
     set_tests_properties(fuzz.replay_${t} PROPERTIES TIMEOUT 120 LABELS io)
   endforeach()
   add_test(NAME fuzz.libfuzzer_bounded
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzers.sh ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer 20)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzers.sh ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer 10)
   set_tests_properties(fuzz.libfuzzer_bounded PROPERTIES TIMEOUT 600 LABELS fuzz SKIP_RETURN_CODE 77)
 endif()

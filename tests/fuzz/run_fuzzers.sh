@@ -27,7 +27,9 @@ for t in stl obj dxf check_surface; do
   rm -rf "$out/corpus_$t" "$out/artifacts_$t"
   mkdir -p "$out/corpus_$t" "$out/artifacts_$t"
   cp "$here/corpus/$t"/* "$out/corpus_$t"/ 2> /dev/null || true
-  if "$out/hexmesh_fuzz_$t" -max_total_time="$secs" -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+  dict=()
+  [[ -f "$here/$t.dict" ]] && dict=(-dict="$here/$t.dict")
+  if "$out/hexmesh_fuzz_$t" "${dict[@]}" -max_total_time="$secs" -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
        -print_final_stats=1 -artifact_prefix="$out/artifacts_$t/" "$out/corpus_$t" "$here/regressions/$t" \
        > "$out/$t.log" 2>&1; then
     echo "run_fuzzers: $t: $(grep -E '^stat::number_of_executed_units' "$out/$t.log" | awk '{print $2}') runs in ${secs} s, no crash"

@@ -53,6 +53,12 @@ def cube_faces(msp, lo, hi, layer):
     return v, quads
 
 
+def racetrack(x0, y0, x1, y1, r):
+    b = math.tan(math.pi / 8)  # a quarter circle: bulge = tan(90 deg / 4)
+    return [(x0 + r, y0, 0), (x1 - r, y0, b), (x1, y0 + r, 0), (x1, y1 - r, b),
+            (x1 - r, y1, 0), (x0 + r, y1, b), (x0, y1 - r, 0), (x0, y0 + r, b)]
+
+
 def make_dxfs(out):
     files = {}
     # 1. a 3DFACE box, 2 x 3 x 4 m, with a TEXT and a LINE that are not bodies.
@@ -83,6 +89,21 @@ def make_dxfs(out):
     path = os.path.join(out, "prisms_binary.dxf")
     doc.saveas(path, fmt="bin")
     files["prisms_binary"] = path
+    # 2b. TEAM 7-like layers: a plate with a hole (nested outlines on one layer = holes) and
+    # a racetrack coil (rounded corners by bulges) with its inner opening.
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (294, 0), (294, 294), (0, 294)], close=True,
+                       dxfattribs={"layer": "PLATE", "thickness": 19})
+    msp.add_lwpolyline([(18, 18), (126, 18), (126, 126), (18, 126)], close=True,
+                       dxfattribs={"layer": "PLATE", "thickness": 19})
+    for (x0, y0, x1, y1, r) in ((94, 0, 244, 150, 50), (119, 25, 219, 125, 25)):
+        msp.add_lwpolyline(racetrack(x0, y0, x1, y1, r), format="xyb", close=True,
+                           dxfattribs={"layer": "COIL", "thickness": 100, "elevation": 49})
+    path = os.path.join(out, "team7_like.dxf")
+    doc.saveas(path)
+    files["team7_like"] = path
     # 3. MESH and a POLYFACE, each a unit cube (ezdxf's new documents say metres: mm here).
     doc = ezdxf.new("R2010")
     doc.header["$INSUNITS"] = 4
@@ -157,6 +178,17 @@ def check_dxf(tool, files, chord):
     rc, out = run(tool, "dxf", files["prisms"], "--layer", "nope")
     check(rc == 1 and "on layer 'nope'" in out["error"], f"unknown layer: {out.get('error')}")
 
+    rc, out = run(tool, "dxf", files["team7_like"], "--chord", str(chord))
+    check(rc == 0, f"team7_like: read and checked ({out.get('error', '')})")
+    if rc == 0:
+        plate = body(out, "PLATE")
+        exact = 19 * (294 ** 2 - 108 ** 2)
+        check(abs(plate["volume"] - exact) <= 1e-9 * exact, f"plate with a hole: volume {plate['volume']} == {exact}")
+        coil = body(out, "COIL")
+        exact = 100 * ((150 ** 2 - (4 - math.pi) * 50 ** 2) - (100 ** 2 - (4 - math.pi) * 25 ** 2))
+        slack = 100 * chord * 2 * math.pi * (50 + 25)
+        check(abs(coil["volume"] - exact) <= slack, f"racetrack coil: volume {coil['volume']} ~ {exact} (+-{slack})")
+        check(coil["bbox"] == [94, 0, 49, 244, 150, 149], f"racetrack coil: bbox {coil['bbox']}")
     rc, out = run(tool, "dxf", files["meshes"])
     check(rc == 0, f"meshes: read and checked ({out.get('error', '')})")
     if rc == 0:

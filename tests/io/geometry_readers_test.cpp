@@ -338,6 +338,33 @@ TEST(ReadDxf, FineCylinderChecksQuickly) {
   EXPECT_TRUE(Has(r->warnings[1], "more than 4096 chords")) << r->warnings[1];
 }
 
+std::string Lw(const std::vector<std::pair<double, double>>& pts, double thickness, const std::string& layer = "P") {
+  std::ostringstream o;
+  o << "0\nLWPOLYLINE\n8\n" << layer << "\n90\n" << pts.size() << "\n70\n1\n39\n" << thickness << "\n";
+  for (const auto& [x, y] : pts) o << "10\n" << x << "\n20\n" << y << "\n";
+  return o.str();
+}
+
+// Nested outlines with the same extrusion, elevation and thickness: even-odd holes. A 10 x 10
+// plate with a 4 x 4 square hole holding a 2 x 2 island, and a circular hole (r = 1).
+TEST(ReadDxf, NestedOutlinesAreHoles) {
+  const std::string e = Lw({{0, 0}, {10, 0}, {10, 10}, {0, 10}}, 2) + Lw({{1, 1}, {1, 5}, {5, 5}, {5, 1}}, 2) +
+                        Lw({{2, 2}, {4, 2}, {4, 4}, {2, 4}}, 2) +
+                        "0\nCIRCLE\n8\nP\n10\n7.5\n20\n7.5\n30\n0\n40\n1\n39\n2\n" +
+                        Lw({{20, 0}, {21, 0}, {21, 1}, {20, 1}}, 3);  // another thickness: its own body
+  DxfOptions o;
+  o.chord_tolerance = 1e-4;
+  auto r = ReadDxf(Dxf("", e), o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->layers.size(), 1u);
+  TriangleSurface s = r->layers[0].surface;
+  auto c = CheckSurface(s, {}, {});
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const double exact = 2 * (100 - 16 + 4 - M_PI) + 3;
+  EXPECT_GE(c->signed_volume, exact);  // the inscribed circle polygon cuts less
+  EXPECT_LE(c->signed_volume, exact + 2 * 2 * M_PI * 1e-4);
+}
+
 TEST(ReadDxf, PolyfaceTetrahedron) {
   std::ostringstream e;
   e << "0\nPOLYLINE\n8\nP\n66\n1\n70\n64\n71\n4\n72\n4\n";
