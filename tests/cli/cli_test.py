@@ -129,8 +129,9 @@ def case_mesh_ecore(c):
     # 2.9M hexes: every format is still written (and checked for presence and determinism), but
     # only the binary .msh and the .vtu are read back here; the smaller models read back all
     # four. The e-core's base cells are up to 1.9:1 (a 6 mm gap beside 12 mm cells), where the
-    # transition templates reach 0.27 (0.476 on cubic cells), hence the lower bar for it.
-    mesh_and_verify(c, os.path.join(REPO, "examples", "ecore.json"), ["--min-sj", "0.25"], timeout=1200,
+    # transition templates reach 0.27 (0.476 on cubic cells) as built; ImproveQuality lifts them
+    # to 0.35, so the bar is issue 2's 0.3.
+    mesh_and_verify(c, os.path.join(REPO, "examples", "ecore.json"), ["--min-sj", "0.3"], timeout=1200,
                     verify_only=["ecore_binary.msh", "ecore.vtu"])
 
 
