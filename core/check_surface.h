@@ -30,6 +30,9 @@
 //      coplanar overlap are all errors. Triangles that share one vertex must meet only in
 //      it; triangles that share an edge must meet only in it (a coplanar fold-back is an
 //      error).
+//      Cost: near linear for well-shaped triangles; k long slivers fanned around one
+//      vertex (a circular cap exported as a fan) overlap in their boxes and cost O(k^2)
+//      pair tests (a 2048-sided fan cap: about 3 s).
 //
 // On success `surface` holds the repaired surface (merged, compacted, degenerate triangles
 // removed, outward). On error `surface` is left in an unspecified but valid state.

@@ -572,13 +572,19 @@ struct Reader {
       // level up. Even depth: a solid; odd: a hole in its parent.
       std::vector<int> depth(group.size(), 0);
       std::vector<std::size_t> parent(group.size(), SIZE_MAX);
+      std::vector<Eigen::AlignedBox2d> box(group.size());
+      for (std::size_t i = 0; i < group.size(); ++i)
+        for (const auto& q : pending[group[i]].ring) box[i].extend(q);
+      const auto contains = [&](std::size_t j, std::size_t i) {  // outline j contains outline i
+        const Eigen::Vector2d& q = pending[group[i]].ring[0];
+        return i != j && box[j].contains(q) && Inside(q, pending[group[j]].ring);
+      };
       for (std::size_t i = 0; i < group.size(); ++i)
         for (std::size_t j = 0; j < group.size(); ++j)
-          if (i != j && Inside(pending[group[i]].ring[0], pending[group[j]].ring)) ++depth[i];
+          if (contains(j, i)) ++depth[i];
       for (std::size_t i = 0; i < group.size(); ++i)
         for (std::size_t j = 0; j < group.size(); ++j)
-          if (i != j && depth[j] == depth[i] - 1 && Inside(pending[group[i]].ring[0], pending[group[j]].ring))
-            parent[i] = j;
+          if (depth[j] == depth[i] - 1 && contains(j, i)) parent[i] = j;
       for (std::size_t i = 0; i < group.size(); ++i) {
         if (depth[i] % 2 != 0) continue;
         std::vector<const std::vector<Eigen::Vector2d>*> holes;
