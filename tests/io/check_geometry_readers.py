@@ -104,6 +104,15 @@ def make_dxfs(out):
     path = os.path.join(out, "team7_like.dxf")
     doc.saveas(path)
     files["team7_like"] = path
+    # 2c. R12 (binary with 1-byte group codes, and ASCII): CIRCLE and 2D POLYLINE with thickness.
+    doc = ezdxf.new("R12")
+    msp = doc.modelspace()
+    msp.add_circle((0, 0, 0), radius=2, dxfattribs={"thickness": 3, "layer": "C"})
+    msp.add_polyline2d([(0, 0), (4, 0), (4, 4), (0, 4)], close=True, dxfattribs={"thickness": 1, "layer": "P"})
+    for fmt, name in (("bin", "r12_binary"), ("asc", "r12_ascii")):
+        path = os.path.join(out, name + ".dxf")
+        doc.saveas(path, fmt=fmt)
+        files[name] = path
     # 3. MESH and a POLYFACE, each a unit cube (ezdxf's new documents say metres: mm here).
     doc = ezdxf.new("R2010")
     doc.header["$INSUNITS"] = 4
@@ -189,6 +198,13 @@ def check_dxf(tool, files, chord):
         slack = 100 * chord * 2 * math.pi * (50 + 25)
         check(abs(coil["volume"] - exact) <= slack, f"racetrack coil: volume {coil['volume']} ~ {exact} (+-{slack})")
         check(coil["bbox"] == [94, 0, 49, 244, 150, 149], f"racetrack coil: bbox {coil['bbox']}")
+    for name in ("r12_binary", "r12_ascii"):
+        rc, out = run(tool, "dxf", files[name], "--chord", str(chord))
+        check(rc == 0, f"{name}: read and checked ({out.get('error', '')})")
+        if rc == 0:
+            v, exact = body(out, "C")["volume"], 3 * math.pi * 4
+            check(exact - 3 * 2 * math.pi * 2 * chord <= v <= exact, f"{name}: CIRCLE volume {v} ~ {exact}")
+            check(body(out, "P")["volume"] == 16, f"{name}: 2D POLYLINE prism volume 16")
     rc, out = run(tool, "dxf", files["meshes"])
     check(rc == 0, f"meshes: read and checked ({out.get('error', '')})")
     if rc == 0:
