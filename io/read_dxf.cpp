@@ -321,6 +321,27 @@ bool BridgeHole(const std::vector<Eigen::Vector2d>& pts, std::vector<std::uint32
       }
     }
   }
+  // A bridge end that earlier bridges duplicated appears several times in `merged`: take
+  // the copy whose interior wedge holds the direction to m (else the new bridge would cross
+  // an old one).
+  {
+    const Eigen::Vector2d pv = pts[merged[cand]];
+    const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+      return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+    };
+    const std::size_t k = merged.size();
+    for (std::size_t i = 0; i < k; ++i) {
+      if (pts[merged[i]] != pv) continue;
+      const Eigen::Vector2d& prev = pts[merged[(i + k - 1) % k]];
+      const Eigen::Vector2d& next = pts[merged[(i + 1) % k]];
+      const double l1 = cross(prev, pv, m), l2 = cross(pv, next, m);
+      const bool in = cross(prev, pv, next) > 0 ? (l1 > 0 && l2 > 0) : (l1 > 0 || l2 > 0);
+      if (in) {
+        cand = i;
+        break;
+      }
+    }
+  }
   std::vector<std::uint32_t> out;
   out.reserve(merged.size() + hole.size() + 2);
   out.insert(out.end(), merged.begin(), merged.begin() + static_cast<std::ptrdiff_t>(cand) + 1);

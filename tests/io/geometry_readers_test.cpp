@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/check_surface.h"
+#include "io/triangulate_polygon.h"
 
 namespace hexmesh::io {
 namespace {
@@ -363,6 +364,70 @@ TEST(ReadDxf, NestedOutlinesAreHoles) {
   const double exact = 2 * (100 - 16 + 4 - M_PI) + 3;
   EXPECT_GE(c->signed_volume, exact);  // the inscribed circle polygon cuts less
   EXPECT_LE(c->signed_volume, exact + 2 * 2 * M_PI * 1e-4);
+}
+
+// Many holes, several with the same rightmost x (their bridges must not cross), circles
+// among them, and the outer outline given clockwise.
+TEST(ReadDxf, GridOfHoles) {
+  std::string e = Lw({{0, 0}, {0, 40}, {40, 40}, {40, 0}}, 1);
+  double exact = 1600;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const double x = 4 + 12 * i, y = 4 + 12 * j;
+      if ((i + j) % 2 == 0) {
+        e += Lw({{x, y}, {x + 8, y}, {x + 8, y + 8}, {x, y + 8}}, 1);
+        exact -= 64;
+      } else {
+        std::ostringstream c;
+        c << "0\nCIRCLE\n8\nP\n10\n" << x + 4 << "\n20\n" << y + 4 << "\n30\n0\n40\n3\n39\n1\n";
+        e += c.str();
+        exact -= M_PI * 9;
+      }
+    }
+  DxfOptions o;
+  o.chord_tolerance = 1e-3;
+  auto r = ReadDxf(Dxf("", e), o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->warnings.size() == 1) << r->warnings.back();  // no $INSUNITS only: no fan
+  TriangleSurface s = r->layers[0].surface;
+  auto c = CheckSurface(s, {}, {});
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_GE(c->signed_volume, exact);
+  EXPECT_LE(c->signed_volume, exact + 4 * 2 * M_PI * 3 * 1e-3);
+}
+
+TEST(TriangulatePolygon, ConcaveWithCollinearPoints) {
+  // A comb: concave, with collinear runs along the base.
+  std::vector<Eigen::Vector2d> comb;
+  for (int k = 0; k <= 10; ++k) comb.emplace_back(k, 0);
+  for (int k = 10; k >= 0; --k) {
+    comb.emplace_back(k, k % 2 ? 5.0 : 1.0);
+  }
+  std::vector<std::array<std::uint32_t, 3>> tris;
+  ASSERT_TRUE(detail::TriangulatePolygon(comb, tris));
+  EXPECT_EQ(tris.size(), comb.size() - 2);
+  double area = 0;
+  for (const auto& t : tris) {
+    const Eigen::Vector2d a = comb[t[0]], b = comb[t[1]], c = comb[t[2]];
+    const double ar = 0.5 * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x());
+    EXPECT_GE(ar, 0);  // counterclockwise like the polygon; collinear ones have zero area
+    area += ar;
+  }
+  EXPECT_NEAR(area, detail::SignedArea(comb), 1e-12);
+  // A clockwise input gives clockwise triangles.
+  std::vector<Eigen::Vector2d> cw(comb.rbegin(), comb.rend());
+  tris.clear();
+  ASSERT_TRUE(detail::TriangulatePolygon(cw, tris));
+  for (const auto& t : tris) {
+    const Eigen::Vector2d a = cw[t[0]], b = cw[t[1]], c = cw[t[2]];
+    EXPECT_LE((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x(), 0);
+  }
+  // A self-crossing bow tie (not simple: ear clipping does not detect every such case, the
+  // surface check then does): still n - 2 triangles, no crash.
+  std::vector<Eigen::Vector2d> bow = {{0, 0}, {2, 2}, {2, 0}, {0, 2}};
+  tris.clear();
+  detail::TriangulatePolygon(bow, tris);
+  EXPECT_EQ(tris.size(), 2u);
 }
 
 TEST(ReadDxf, PolyfaceTetrahedron) {
