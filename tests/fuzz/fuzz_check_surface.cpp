@@ -1,4 +1,5 @@
-// libFuzzer target: CheckSurface on surfaces decoded from bytes. Byte 0: vertex count
+// libFuzzer target: CheckSurface on surfaces decoded from bytes. Mode 1 (byte 0 < 128):
+// byte 0: vertex count
 // (4..67) and coordinate mode; then 3 coordinates per vertex, one byte each on a coarse
 // grid (many coincident, collinear and coplanar points: the exact predicates' hard cases)
 // or two bytes each in fine mode; then triangle index triples (mod the vertex count) from
@@ -9,8 +10,47 @@
 
 #include "tests/fuzz/fuzz_targets.h"
 
+namespace {
+
+// Mode 2 (byte 0 >= 128): always closed and manifold: 1 to 4 cubes (12 triangles each)
+// whose 8 corners are moved on a 1/8 grid by the following bytes, so that the orientation,
+// volume and above all the self-intersection tests see folded, touching, coplanar and
+// crossing shells.
+void MovedCubes(const std::uint8_t* data, std::size_t size, hexmesh::TriangleSurface& s) {
+  static const std::uint32_t kCube[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                                             {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  const unsigned cubes = 1 + (data[0] & 3);
+  std::size_t pos = 1;
+  const auto next = [&]() -> double {
+    if (pos >= size) return 0;
+    return static_cast<std::int8_t>(data[pos++]) / 8.0;
+  };
+  for (unsigned c = 0; c < cubes; ++c) {
+    const std::uint32_t base = static_cast<std::uint32_t>(s.vertex_count());
+    const double ox = next() * 4, oy = next() * 4, oz = next() * 4;
+    for (int v = 0; v < 8; ++v) {
+      const double dx = next(), dy = next(), dz = next();
+      s.add_vertex(ox + (v & 1) * 2 + dx, oy + ((v >> 1) & 1) * 2 + dy, oz + ((v >> 2) & 1) * 2 + dz);
+    }
+    for (const auto& t : kCube) s.add_triangle(base + t[0], base + t[1], base + t[2]);
+  }
+}
+
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
+  hexmesh::TriangleSurface moved;
+  if (data[0] & 128) {
+    MovedCubes(data, size, moved);
+    auto r = hexmesh::CheckSurface(moved, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
+    if (r.ok()) {
+      hexmesh::TriangleSurface again = moved;
+      auto r2 = hexmesh::CheckSurface(again, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
+      if (!r2.ok() || r2->flipped || again.triangles != moved.triangles || !(r->signed_volume > 0)) __builtin_trap();
+    }
+    return 0;
+  }
   const unsigned nv = 4 + (data[0] & 63);
   const bool fine = data[0] & 64;
   std::size_t pos = 1;
