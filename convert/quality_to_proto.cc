@@ -62,7 +62,16 @@ v1::QualityReport QualityToProto(const QualityReport& quality, const std::string
 }
 
 v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name) {
-  return QualityToProto(result.quality, name, result.recognition.lost, result.refinement);
+  v1::QualityReport out = QualityToProto(result.quality, name, result.recognition.lost, result.refinement);
+  const ImproveFigures& f = result.improve;
+  v1::ImproveStats* pi = out.mutable_improve();
+  pi->set_target_min_sj(f.target_min_sj);
+  pi->set_min_sj_before(f.min_sj_before);
+  pi->set_min_sj_after(f.min_sj_after);
+  pi->set_hexes_below_target_before(U32(f.hexes_below_target_before));
+  pi->set_hexes_below_target_after(U32(f.hexes_below_target_after));
+  pi->set_nodes_moved(U32(f.nodes_moved));
+  return out;
 }
 
 }  // namespace hexmesh::convert

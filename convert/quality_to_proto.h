@@ -17,7 +17,7 @@ v1::QualityReport QualityToProto(const QualityReport& quality, const std::string
                                  const std::vector<LostVolume>& lost,
                                  const RefinementFigures& refinement);
 
-// The same, from a whole pipeline result.
+// The same, from a whole pipeline result (with the improvement stage's figures).
 v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name);
 
 }  // namespace hexmesh::convert

@@ -339,6 +339,7 @@ class NodeOptimizer {
 Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx) {
   const auto t0 = std::chrono::steady_clock::now();
   ImproveFigures fig;
+  fig.target_min_sj = options.target_min_sj;
   auto finish = [&]() {
     fig.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return fig;
@@ -444,7 +445,7 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   // 4. What may move. A node on no boundary quad, not on the domain box (the mesh's bounding
   // box: the domain is meshed whole) and with all incident hexes of one material is free. A node
   // whose boundary quads all lie on one axis plane (inside a planar patch of an interface or of a
-  // domain side) may slide within that plane when options.slide_on_planes: its quads stay on
+  // domain side) may slide within that plane when options.boundary_nodes is kSlideInPlane: its quads stay on
   // the plane and tile the same planar region, so the boundary surface, and with it every
   // material volume, is unchanged. Any other node is fixed.
   Eigen::Vector3d lo = mesh.node(0), hi = lo;
@@ -486,7 +487,7 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
       }
     if (plane[w] == kNoPlane) {
       if (!mixed && box_axes == 0) motion[w] = kFree;
-    } else if (plane[w] >= 0 && options.slide_on_planes && (box_axes == 0 || (box_axes == 1 && box_axis == plane[w]))) {
+    } else if (plane[w] >= 0 && options.boundary_nodes == BoundaryNodes::kSlideInPlane && (box_axes == 0 || (box_axes == 1 && box_axis == plane[w]))) {
       motion[w] = static_cast<std::int8_t>(kSlideX + plane[w]);
     }
   }

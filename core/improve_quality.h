@@ -29,6 +29,11 @@ enum class ImproveMode {
   kBadElements,  // work on the hexes below target_min_sj only
 };
 
+enum class BoundaryNodes {
+  kFixed,         // every node on a material interface or the domain box stays put
+  kSlideInPlane,  // nodes inside a planar boundary patch may move within its plane
+};
+
 struct ImproveOptions {
   ImproveMode mode = ImproveMode::kBadElements;
   // Hexes with a scaled Jacobian below it are worked on (their nodes are moved). The work grows
@@ -43,13 +48,14 @@ struct ImproveOptions {
   // when a sweep gains nothing.
   int max_sweeps = 12;
   // Nodes inside a planar patch of a material interface or of a domain side (all their boundary
-  // quads on one axis plane) may slide within that plane. Off: every boundary node stays put.
-  bool slide_on_planes = true;
+  // quads on one axis plane) may slide within that plane (kSlideInPlane), or stay put (kFixed).
+  BoundaryNodes boundary_nodes = BoundaryNodes::kSlideInPlane;
   // Accepted moves per node per visit (each a line search along the soft-min gradient).
   int steps_per_visit = 1;
 };
 
 struct ImproveFigures {
+  double target_min_sj = 0.0;  // the options' target
   double min_sj_before = 0.0;
   double min_sj_after = 0.0;
   std::uint64_t hexes_below_target_before = 0;

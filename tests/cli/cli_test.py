@@ -133,6 +133,13 @@ def case_mesh_ecore(c):
     # to 0.35, so the bar is issue 2's 0.3.
     mesh_and_verify(c, os.path.join(REPO, "examples", "ecore.json"), ["--min-sj", "0.3"], timeout=1200,
                     verify_only=["ecore_binary.msh", "ecore.vtu"])
+    # The improvement stage's figures agree with the report (whose minimum verify_mesh.py has
+    # just recomputed from the files) and it did work here: the as-built minimum is below the bar.
+    stats = json.load(open(c.path("ecore.stats.json")))
+    im, sj = stats.get("improve", {}), stats["scaled_jacobian"]
+    c.check(abs(im.get("min_sj_after", -1) - sj["min"]) < 1e-12, f"improve.min_sj_after {im} != min {sj['min']}")
+    c.check(im.get("min_sj_before", 1) < 0.3 <= sj["min"], f"as built {im.get('min_sj_before')}, after {sj['min']}")
+    c.check(im.get("hexes_below_target_after", 0) <= im.get("hexes_below_target_before", 0), f"improve {im}")
 
 
 def case_mesh_single_box(c):

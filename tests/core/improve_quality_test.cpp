@@ -174,7 +174,7 @@ TEST(ImproveQuality, WithoutSlidingNoBoundaryNodeMoves) {
     const HexMesh before = mesh;
     const double min0 = Min(ScaledJacobians(mesh));
     ImproveOptions options;
-    options.slide_on_planes = false;
+    options.boundary_nodes = BoundaryNodes::kFixed;
     const auto fig = ImproveQuality(mesh, options, {});
     ASSERT_TRUE(fig.ok()) << fig.error().message;
     EXPECT_EQ(fig->sliding_nodes, 0u);
