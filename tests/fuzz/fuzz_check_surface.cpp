@@ -43,7 +43,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   hexmesh::TriangleSurface moved;
   if (data[0] & 128) {
     MovedCubes(data, size, moved);
+    // Differential: the same surface with its triangles in reverse order, each one's
+    // vertices rotated, and every coordinate doubled (exact) must get the same verdict.
+    hexmesh::TriangleSurface other = moved;
+    const std::size_t nt = other.triangle_count();
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) other.triangles[3 * t + k] = moved.triangles[3 * (nt - 1 - t) + (k + 1) % 3];
+    for (double& v : other.vertices) v *= 2;
     auto r = hexmesh::CheckSurface(moved, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
+    auto ro = hexmesh::CheckSurface(other, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
+    if (r.ok() != ro.ok()) __builtin_trap();
     if (r.ok()) {
       hexmesh::TriangleSurface again = moved;
       auto r2 = hexmesh::CheckSurface(again, hexmesh::SurfaceCheckOptions{}, hexmesh::RunContext{});
