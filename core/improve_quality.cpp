@@ -43,14 +43,7 @@ std::array<Eigen::Vector3d, 8> Corners(const HexMesh& mesh, std::size_t h) {
 // The scaled Jacobian of hex h, with MeasureQuality's closed form for axis-aligned boxes.
 double HexSj(const HexMesh& mesh, std::size_t h) {
   const auto p = Corners(mesh, h);
-  const Eigen::Vector3d d = p[6] - p[0];
-  const bool box = p[1] == Eigen::Vector3d(p[6].x(), p[0].y(), p[0].z()) &&
-                   p[2] == Eigen::Vector3d(p[6].x(), p[6].y(), p[0].z()) &&
-                   p[3] == Eigen::Vector3d(p[0].x(), p[6].y(), p[0].z()) &&
-                   p[4] == Eigen::Vector3d(p[0].x(), p[0].y(), p[6].z()) &&
-                   p[5] == Eigen::Vector3d(p[6].x(), p[0].y(), p[6].z()) &&
-                   p[7] == Eigen::Vector3d(p[0].x(), p[6].y(), p[6].z()) && (d.array() > 0).all();
-  return box ? 1.0 : ScaledJacobian(p);
+  return IsAxisAlignedBox(p) ? 1.0 : ScaledJacobian(p);
 }
 
 struct Neighbourhood {

@@ -40,6 +40,13 @@ double ScaledJacobian(const std::array<Eigen::Vector3d, 8>& p) {
   return worst;
 }
 
+bool IsAxisAlignedBox(const std::array<Eigen::Vector3d, 8>& p) {
+  return p[1] == Eigen::Vector3d(p[6].x(), p[0].y(), p[0].z()) && p[2] == Eigen::Vector3d(p[6].x(), p[6].y(), p[0].z()) &&
+         p[3] == Eigen::Vector3d(p[0].x(), p[6].y(), p[0].z()) && p[4] == Eigen::Vector3d(p[0].x(), p[0].y(), p[6].z()) &&
+         p[5] == Eigen::Vector3d(p[6].x(), p[0].y(), p[6].z()) && p[7] == Eigen::Vector3d(p[0].x(), p[6].y(), p[6].z()) &&
+         ((p[6] - p[0]).array() > 0).all();
+}
+
 double HexVolume(const std::array<Eigen::Vector3d, 8>& p) {
   const double g = 0.5 / std::sqrt(3.0);
   const double pts[2] = {0.5 - g, 0.5 + g};
@@ -121,13 +128,7 @@ QualityReport MeasureQuality(const HexMesh& mesh, const Eigen::Vector3d& domain_
       const auto p = Corners(mesh, h);
       double s, g, v;
       const Eigen::Vector3d d = p[6] - p[0];
-      const bool box = p[1] == Eigen::Vector3d(p[6].x(), p[0].y(), p[0].z()) &&
-                       p[2] == Eigen::Vector3d(p[6].x(), p[6].y(), p[0].z()) &&
-                       p[3] == Eigen::Vector3d(p[0].x(), p[6].y(), p[0].z()) &&
-                       p[4] == Eigen::Vector3d(p[0].x(), p[0].y(), p[6].z()) &&
-                       p[5] == Eigen::Vector3d(p[6].x(), p[0].y(), p[6].z()) &&
-                       p[7] == Eigen::Vector3d(p[0].x(), p[6].y(), p[6].z()) && (d.array() > 0).all();
-      if (box) {
+      if (IsAxisAlignedBox(p)) {
         auto ratio = [](double a, double b) { return std::min(a, b) / std::max(a, b); };
         s = 1.0;
         v = d.x() * d.y() * d.z();

@@ -20,6 +20,11 @@ namespace hexmesh {
 // inverted. Corners in canonical order.
 double ScaledJacobian(const std::array<Eigen::Vector3d, 8>& corners);
 
+// True when the corners (canonical order) are an axis-aligned box with positive extents, corner
+// 0 its minimum and 6 its maximum: the plain cells and full splits that make most of a tree
+// mesh. Their scaled Jacobian is exactly 1 and their volume dx dy dz (closed forms).
+bool IsAxisAlignedBox(const std::array<Eigen::Vector3d, 8>& corners);
+
 // Volume of the trilinear hex: the integral of det J over the reference cube. det J has
 // degree <= 2 in each reference coordinate, so 2 x 2 x 2 Gauss points integrate it exactly.
 double HexVolume(const std::array<Eigen::Vector3d, 8>& corners);

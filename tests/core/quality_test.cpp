@@ -16,6 +16,7 @@ struct Case {
   double scaled_jacobian;
   double volume;
   double g;
+  bool box;  // IsAxisAlignedBox: the closed-form path
 };
 
 std::vector<Case> Cases() {
@@ -27,12 +28,12 @@ std::vector<Case> Cases() {
   std::swap(inverted[2], inverted[6]);
   std::swap(inverted[3], inverted[7]);
   return {
-      {"unit cube", Box(1, 1, 1), 1.0, 1.0, 0.0},
-      {"box 2 x 1 x 1", Box(2, 1, 1), 1.0, 2.0, 1.0 - (4 * 0.5 + 1 + 1) / 6.0},
-      {"box 3 x 2 x 1", Box(3, 2, 1), 1.0, 6.0, 1.0 - (2 * (2.0 / 3) + 2 * (1.0 / 3) + 2 * 0.5) / 6.0},
+      {"unit cube", Box(1, 1, 1), 1.0, 1.0, 0.0, true},
+      {"box 2 x 1 x 1", Box(2, 1, 1), 1.0, 2.0, 1.0 - (4 * 0.5 + 1 + 1) / 6.0, true},
+      {"box 3 x 2 x 1", Box(3, 2, 1), 1.0, 6.0, 1.0 - (2 * (2.0 / 3) + 2 * (1.0 / 3) + 2 * 0.5) / 6.0, true},
       // Shear by 45 degrees: every corner frame has det = sin 45; the four side faces have edges 1 and sqrt 2.
-      {"sheared 45 degrees", sheared, std::sqrt(0.5), 1.0, 1.0 - (2 * 1.0 + 4 * (1 / std::sqrt(2.0))) / 6.0},
-      {"inverted cube", inverted, -1.0, -1.0, 0.0},
+      {"sheared 45 degrees", sheared, std::sqrt(0.5), 1.0, 1.0 - (2 * 1.0 + 4 * (1 / std::sqrt(2.0))) / 6.0, false},
+      {"inverted cube", inverted, -1.0, -1.0, 0.0, false},
   };
 }
 
@@ -41,6 +42,7 @@ TEST(Quality, KernelsOnIdealAndDistortedElements) {
     EXPECT_NEAR(ScaledJacobian(c.hex), c.scaled_jacobian, 1e-12) << c.name;
     EXPECT_NEAR(HexVolume(c.hex), c.volume, 1e-12) << c.name;
     EXPECT_NEAR(GeometricIrregularity(c.hex), c.g, 1e-12) << c.name;
+    EXPECT_EQ(IsAxisAlignedBox(c.hex), c.box) << c.name;
   }
 }
 
