@@ -11,7 +11,8 @@ add_executable(hexmesh_cli
   remote.cc
   remote.h
   report.cc
-  report.h)
+  report.h
+  watcher.h)
 set_target_properties(hexmesh_cli PROPERTIES OUTPUT_NAME hexmesh)
 target_include_directories(hexmesh_cli PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(hexmesh_cli PRIVATE hexmesh::convert hexmesh::io hexmesh::core hexmesh::stream hexmesh::proto

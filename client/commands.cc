@@ -4,19 +4,18 @@
 
 #include <algorithm>
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
 #include <iostream>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <string>
-#include <thread>
 #include <utility>
 
 #include "client/exit_codes.h"
 #include "client/files.h"
 #include "client/remote.h"
+#include "client/watcher.h"
 #include "client/report.h"
 #include "convert/json.h"
 #include "convert/model_from_proto.h"
@@ -169,39 +168,22 @@ class LocalDeadline {
     const auto end = std::chrono::steady_clock::now() +
                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                          std::chrono::duration<double>(common.deadline_seconds));
-    thread_ = std::thread([this, end] {
-      std::unique_lock<std::mutex> lock(mutex_);
-      while (!done_) {
-        if (Interrupted(common_)) flag_.store(true);
-        if (std::chrono::steady_clock::now() >= end) {
-          expired_.store(true);
-          flag_.store(true);
-          return;
-        }
-        wake_.wait_for(lock, std::chrono::milliseconds(10));
-      }
+    watcher_.emplace(std::chrono::milliseconds(10), [this, end] {
+      if (Interrupted(common_)) flag_.store(true);
+      if (std::chrono::steady_clock::now() < end) return false;
+      expired_.store(true);
+      flag_.store(true);
+      return true;
     });
   }
-  ~LocalDeadline() {
-    if (!thread_.joinable()) return;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      done_ = true;
-    }
-    wake_.notify_all();
-    thread_.join();
-  }
-  const std::atomic<bool>* flag() const { return thread_.joinable() ? &flag_ : common_.cancel; }
+  const std::atomic<bool>* flag() const { return watcher_ ? &flag_ : common_.cancel; }
   bool expired() const { return expired_.load(); }
 
  private:
   const CommonOptions& common_;
   std::atomic<bool> flag_{false};
   std::atomic<bool> expired_{false};
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  bool done_ = false;
-  std::thread thread_;
+  std::optional<Watcher> watcher_;  // last: stopped before the flags go
 };
 
 // What to look at when a call could not get through or was refused.

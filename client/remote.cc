@@ -1,9 +1,8 @@
 #include "client/remote.h"
 
 #include <chrono>
-#include <condition_variable>
 #include <memory>
-#include <mutex>
+#include <optional>
 #include <thread>
 
 #include <google/protobuf/io/coded_stream.h>
@@ -12,6 +11,7 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
+#include "client/watcher.h"
 #include "hexmesh/v1/mesh_service.grpc.pb.h"
 #include "stream/mesh_stream.h"
 
@@ -37,32 +37,15 @@ class CancelWatch {
  public:
   CancelWatch(grpc::ClientContext* context, const std::atomic<bool>* cancel) {
     if (cancel == nullptr) return;
-    thread_ = std::thread([this, context, cancel] {
-      std::unique_lock<std::mutex> lock(mutex_);
-      while (!done_) {
-        if (cancel->load(std::memory_order_relaxed)) {
-          context->TryCancel();
-          return;
-        }
-        wake_.wait_for(lock, std::chrono::milliseconds(20));
-      }
+    watcher_.emplace(std::chrono::milliseconds(20), [context, cancel] {
+      if (!cancel->load(std::memory_order_relaxed)) return false;
+      context->TryCancel();
+      return true;
     });
-  }
-  ~CancelWatch() {
-    if (!thread_.joinable()) return;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      done_ = true;
-    }
-    wake_.notify_all();
-    thread_.join();
   }
 
  private:
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  bool done_ = false;
-  std::thread thread_;
+  std::optional<Watcher> watcher_;
 };
 
 grpc::Status Broken(const std::string& message) {
