@@ -27,40 +27,18 @@ VERIFY = os.path.join(REPO, "tests", "tools", "verify_mesh.py")
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
 from cli_runner import run_cli  # noqa: E402
+from e2e_case import CaseBase  # noqa: E402
 
 EX_DATAERR, EX_BUDGET, EX_IOERR = 65, 72, 74
 
 
-class Case:
+class Case(CaseBase):
     def __init__(self, cli, work):
+        super().__init__(work)
         self.cli = cli
-        self.work = work
-        self.passed = 0
-        self.failed = []
-
-    # -- helpers
-    def check(self, ok, message):
-        if ok:
-            self.passed += 1
-        else:
-            self.failed.append(message)
-            print(f"FAIL: {message}", flush=True)
-        return ok
-
-    def path(self, name):
-        return os.path.join(self.work, name)
 
     def run(self, args, timeout=600):
         return run_cli(self.cli, args, timeout=timeout)
-
-    def write_json(self, name, data):
-        p = self.path(name)
-        with open(p, "w") as f:
-            if isinstance(data, str):
-                f.write(data)
-            else:
-                json.dump(data, f, indent=1)
-        return p
 
     def listing(self):
         return sorted(os.listdir(self.work))

@@ -30,6 +30,7 @@ PROTO = os.path.join(REPO, "proto")
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
 from cli_runner import run_cli  # noqa: E402
+from e2e_case import CaseBase  # noqa: E402
 
 EX_DATAERR, EX_BUDGET = 65, 72
 CALL = 64  # + the gRPC status code
@@ -139,31 +140,12 @@ class Server:
         return rc
 
 
-class Case:
+class Case(CaseBase):
     def __init__(self, args):
+        super().__init__(args.work)
         self.cli = args.cli
         self.server_bin = args.server
-        self.work = args.work
-        self.passed = 0
-        self.failed = []
         self.servers = []
-
-    def check(self, ok, message):
-        if ok:
-            self.passed += 1
-        else:
-            self.failed.append(message)
-            print(f"FAIL: {message}", flush=True)
-        return ok
-
-    def path(self, name):
-        return os.path.join(self.work, name)
-
-    def write_json(self, name, data):
-        p = self.path(name)
-        with open(p, "w") as f:
-            json.dump(data, f, indent=1)
-        return p
 
     def start_server(self, *args, name="server"):
         s = Server(self, *args, name=name)
