@@ -53,6 +53,8 @@ import urllib.request
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, ".."))
 PROTO = os.path.join(REPO, "proto")
+sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
+from server_banner import read_banner  # noqa: E402  (shared with tests/server)
 DEFAULT_CHUNK = 1 << 20   # MeshRequest.chunk_bytes 0 = 1 MiB
 
 
@@ -204,24 +206,8 @@ class Server:
         print(f"$ {' '.join(self.cmd)}", flush=True)
         self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=self.log_file, text=True,
                                      stdin=subprocess.DEVNULL)
-        self.addr = self.metrics = None
-        got = threading.Event()
-        lines = []
-
-        def read_stdout():  # "metrics on ADDR", "listening on ADDR"
-            for line in self.proc.stdout:
-                lines.append(line)
-                if line.startswith("listening on "):
-                    got.set()
-            got.set()
-
-        threading.Thread(target=read_stdout, daemon=True).start()
-        got.wait(20)
-        for line in list(lines):
-            if line.startswith("metrics on "):
-                self.metrics = line.split()[-1]
-            elif line.startswith("listening on "):
-                self.addr = line.split()[-1]
+        banner = read_banner(self.proc, timeout=20)
+        self.addr, self.metrics = banner["listening"], banner["metrics"]
         if self.addr is None:
             self.proc.kill()
             self.proc.wait()

@@ -31,6 +31,7 @@ sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
 from cli_runner import run_cli  # noqa: E402
 from e2e_case import CaseBase  # noqa: E402
+from server_banner import read_banner  # noqa: E402
 
 EX_DATAERR, EX_BUDGET = 65, 72
 CALL = 64  # + the gRPC status code
@@ -84,28 +85,10 @@ class Server:
         print(f"$ {' '.join(cmd)}", flush=True)
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self.log_file, text=True,
                                      stdin=subprocess.DEVNULL)
-        self.addr = None
-        self.metrics = None
-        self.health = None  # --health-listen's bound address
-        lines = []
-        got = threading.Event()
-
-        def read_stdout():  # "metrics on ADDR", "health on ADDR", "listening on ADDR"
-            for line in self.proc.stdout:
-                lines.append(line)
-                if line.startswith("listening on "):
-                    got.set()
-            got.set()
-
-        threading.Thread(target=read_stdout, daemon=True).start()
-        got.wait(15)
-        for line in list(lines):
-            if line.startswith("metrics on "):
-                self.metrics = line.split()[-1]
-            if line.startswith("health on "):
-                self.health = line.split()[-1]
-            if line.startswith("listening on "):
-                self.addr = line.split()[-1]
+        banner = read_banner(self.proc, timeout=15)
+        self.addr = banner["listening"]
+        self.metrics = banner["metrics"]
+        self.health = banner["health"]  # --health-listen's bound address
         if self.addr is None:
             self.proc.kill()
             raise RuntimeError(f"{name} did not start: {self.log()}")
