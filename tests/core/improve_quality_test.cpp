@@ -285,12 +285,8 @@ namespace {
 // Random boxes make random thin intervals (cells up to ~10:1), the case that reaches the lowest
 // minima (issue 2: down to 0.08 before this stage).
 TEST(ImproveQuality, RandomThinIntervalModels) {
-  std::uint64_t state = 2026;
-  auto next = [&]() {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / static_cast<double>(1ULL << 53);
-  };
-  auto pick = [&](double lo, double hi) { return lo + (hi - lo) * next(); };
+  testing::TestRandom random(2026);
+  auto pick = [&](double lo, double hi) { return random.Uniform(lo, hi); };
   for (int trial = 0; trial < 10; ++trial) {
     Model m = Air({pick(20, 50), pick(20, 50), pick(20, 50)}, 0);
     const Eigen::Vector3d size = m.domain.box.max;

@@ -2,6 +2,7 @@
 // exact per-material volumes of axis-aligned models, bubbles honoured.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -29,5 +30,19 @@ std::string CheckBubbles(const HexMesh& mesh, const std::vector<Bubble>& bubbles
 double LongestEdge(const HexMesh& mesh, std::size_t h);
 
 Model ECoreModel(bool vertex_bubbles);
+
+// A fixed-seed generator for the random-model tests (Knuth's MMIX LCG, the top 53 bits as a
+// double in [0, 1)), so every run and machine sees the same models.
+class TestRandom {
+ public:
+  explicit TestRandom(std::uint64_t seed) : state_(seed) {}
+  double Uniform(double lo, double hi) {
+    state_ = state_ * 6364136223846793005ULL + 1442695040888963407ULL;
+    return lo + (hi - lo) * (static_cast<double>(state_ >> 11) / static_cast<double>(1ULL << 53));
+  }
+
+ private:
+  std::uint64_t state_;
+};
 
 }  // namespace hexmesh::testing

@@ -120,12 +120,8 @@ namespace {
 // Random small models (fixed seeds): overlapping boxes and L-prisms, bubbles anywhere, odd
 // domain proportions. Every mesh must conform, keep exact volumes and honour the bubbles.
 TEST(GenerateMesh, RandomModelsAreSound) {
-  std::uint64_t state = 12345;
-  auto next = [&]() {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / static_cast<double>(1ULL << 53);
-  };
-  auto pick = [&](double lo, double hi) { return lo + (hi - lo) * next(); };
+  testing::TestRandom random(12345);
+  auto pick = [&](double lo, double hi) { return random.Uniform(lo, hi); };
   for (int trial = 0; trial < 12; ++trial) {
     Model m;
     const Eigen::Vector3d size(pick(20, 60), pick(20, 60), pick(20, 60));
