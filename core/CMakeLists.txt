@@ -11,6 +11,7 @@ add_library(hexmesh_core
   recognize_shapes.cpp
   result.cpp
   transition_templates.cpp
+  triangulate_polygon.cpp
   validate_model.cpp
 )
 add_library(hexmesh::core ALIAS hexmesh_core)

@@ -10,7 +10,6 @@ add_library(hexmesh_io
   read_dxf.cpp
   read_obj.cpp
   read_stl.cpp
-  triangulate_polygon.cpp
   vtu_writer.cpp
 )
 add_library(hexmesh::io ALIAS hexmesh_io)

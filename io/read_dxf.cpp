@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "core/format.h"
+#include "core/triangulate_polygon.h"
 #include "io/geometry_readers.h"
 #include "io/geometry_text.h"
-#include "io/triangulate_polygon.h"
 
 namespace hexmesh::io {
 namespace {
@@ -256,7 +256,7 @@ std::string CleanOutline(std::vector<Eigen::Vector2d>& poly) {
     if (p.empty() || q != p.back()) p.push_back(q);
   while (p.size() > 1 && p.front() == p.back()) p.pop_back();
   if (p.size() < 3) return "the outline has fewer than 3 distinct points";
-  const double area = detail::SignedArea(p);
+  const double area = PolygonSignedArea(p);
   if (!(area != 0) || !std::isfinite(area)) return "the outline encloses no area";
   if (area < 0) std::reverse(p.begin(), p.end());
   poly = std::move(p);
@@ -393,7 +393,7 @@ bool AddPrism(const std::vector<Eigen::Vector2d>& outer, const std::vector<const
   poly.reserve(merged.size());
   for (std::uint32_t i : merged) poly.push_back(pts[i]);
   std::vector<std::array<std::uint32_t, 3>> cap;
-  if (!detail::TriangulatePolygon(poly, cap)) ok = false;
+  if (!TriangulatePolygon(poly, cap)) ok = false;
   for (const auto& t : cap) {
     const std::uint32_t a = merged[t[0]], b = merged[t[1]], c = merged[t[2]];
     s.add_triangle(base + a, base + c, base + b);          // bottom, facing -z
@@ -695,7 +695,7 @@ struct Reader {
                             std::to_string(verts.size()) + " vertices");
         ids.push_back(base + static_cast<std::uint32_t>(v));
       }
-      if (!detail::AddPolygon(s, ids) && fans++ == 0) first_fan = Describe(e);
+      if (!AddPolygon(s, ids) && fans++ == 0) first_fan = Describe(e);
       k += static_cast<std::size_t>(n) + 1;
     }
     return {};
@@ -767,7 +767,7 @@ struct Reader {
         }
         if (ids.size() >= 2 && ids.front() == ids.back()) ids.pop_back();
         if (ids.size() < 3) continue;  // a degenerate face record
-        detail::AddPolygon(s, ids);
+        AddPolygon(s, ids);
       }
       return {};
     }

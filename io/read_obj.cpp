@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "core/triangulate_polygon.h"
 #include "io/geometry_readers.h"
 #include "io/geometry_text.h"
-#include "io/triangulate_polygon.h"
 
 namespace hexmesh::io {
 namespace {
@@ -88,7 +88,7 @@ Result<GeometryRead> ReadObj(std::string_view b, std::string_view source) {
                      " vertices so far)");
         ids.push_back(static_cast<std::uint32_t>(k));
       }
-      if (!detail::AddPolygon(out.surface, ids) && fans++ == 0) first_fan_line = first_line;
+      if (!AddPolygon(out.surface, ids) && fans++ == 0) first_fan_line = first_line;
       ++faces;
     } else if (key == "vt" || key == "vn" || key == "vp" || key == "o" || key == "g" || key == "s" ||
                key == "usemtl" || key == "mtllib" || key == "usemap" || key == "maplib" || key == "lod" ||

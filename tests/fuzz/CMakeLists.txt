@@ -33,7 +33,7 @@ if(standalone OR (HEXMESH_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang"))
     ${root}/io/read_dxf.cpp
     ${root}/io/read_obj.cpp
     ${root}/io/read_stl.cpp
-    ${root}/io/triangulate_polygon.cpp)
+    ${root}/core/triangulate_polygon.cpp)
   target_include_directories(hexmesh_fuzz_geometry PUBLIC ${root})
   target_link_libraries(hexmesh_fuzz_geometry PUBLIC Eigen3::Eigen)
   target_compile_options(hexmesh_fuzz_geometry PUBLIC -g -O1 ${sanitizers})

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/check_surface.h"
-#include "io/triangulate_polygon.h"
+#include "core/triangulate_polygon.h"
 
 namespace hexmesh::io {
 namespace {
@@ -404,7 +404,7 @@ TEST(TriangulatePolygon, ConcaveWithCollinearPoints) {
     comb.emplace_back(k, k % 2 ? 5.0 : 1.0);
   }
   std::vector<std::array<std::uint32_t, 3>> tris;
-  ASSERT_TRUE(detail::TriangulatePolygon(comb, tris));
+  ASSERT_TRUE(TriangulatePolygon(comb, tris));
   EXPECT_EQ(tris.size(), comb.size() - 2);
   double area = 0;
   for (const auto& t : tris) {
@@ -413,11 +413,11 @@ TEST(TriangulatePolygon, ConcaveWithCollinearPoints) {
     EXPECT_GE(ar, 0);  // counterclockwise like the polygon; collinear ones have zero area
     area += ar;
   }
-  EXPECT_NEAR(area, detail::SignedArea(comb), 1e-12);
+  EXPECT_NEAR(area, PolygonSignedArea(comb), 1e-12);
   // A clockwise input gives clockwise triangles.
   std::vector<Eigen::Vector2d> cw(comb.rbegin(), comb.rend());
   tris.clear();
-  ASSERT_TRUE(detail::TriangulatePolygon(cw, tris));
+  ASSERT_TRUE(TriangulatePolygon(cw, tris));
   for (const auto& t : tris) {
     const Eigen::Vector2d a = cw[t[0]], b = cw[t[1]], c = cw[t[2]];
     EXPECT_LE((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x(), 0);
@@ -426,7 +426,7 @@ TEST(TriangulatePolygon, ConcaveWithCollinearPoints) {
   // surface check then does): still n - 2 triangles, no crash.
   std::vector<Eigen::Vector2d> bow = {{0, 0}, {2, 2}, {2, 0}, {0, 2}};
   tris.clear();
-  detail::TriangulatePolygon(bow, tris);
+  TriangulatePolygon(bow, tris);
   EXPECT_EQ(tris.size(), 2u);
 }
 

@@ -1,4 +1,5 @@
-// Polygon triangulation for the geometry readers (internal to io/).
+// Polygon triangulation (ear clipping) for the geometry readers (io/) and the tessellation of
+// prism caps (core/tessellate.h). Pure computation.
 #pragma once
 
 #include <Eigen/Core>
@@ -8,7 +9,7 @@
 
 #include "core/triangle_surface.h"
 
-namespace hexmesh::io::detail {
+namespace hexmesh {
 
 // Ear clipping of a simple polygon (either orientation; consecutive duplicate points are
 // the caller's business) with exact orientation predicates. Appends triangles as indices
@@ -23,6 +24,6 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& poly, std::vector<st
 bool AddPolygon(TriangleSurface& s, const std::vector<std::uint32_t>& ids);
 
 // Signed area (> 0 counterclockwise).
-double SignedArea(const std::vector<Eigen::Vector2d>& poly);
+double PolygonSignedArea(const std::vector<Eigen::Vector2d>& poly);
 
-}  // namespace hexmesh::io::detail
+}  // namespace hexmesh

@@ -1,5 +1,5 @@
-// Ear clipping: see io/triangulate_polygon.h.
-#include "io/triangulate_polygon.h"
+// Ear clipping: see core/triangulate_polygon.h.
+#include "core/triangulate_polygon.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -9,9 +9,9 @@
 
 #include "core/exact_predicates.h"
 
-namespace hexmesh::io::detail {
+namespace hexmesh {
 
-double SignedArea(const std::vector<Eigen::Vector2d>& poly) {
+double PolygonSignedArea(const std::vector<Eigen::Vector2d>& poly) {
   double a = 0;
   const std::size_t n = poly.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -33,7 +33,7 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& poly, std::vector<st
     out.push_back({0u, 1u, 2u});
     return true;
   }
-  const bool ccw = SignedArea(poly) > 0;
+  const bool ccw = PolygonSignedArea(poly) > 0;
   // Orientation relative to the polygon's: > 0 convex.
   const auto orient = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
     const int s = hexmesh::detail::Orient2d(poly[a].data(), poly[b].data(), poly[c].data());
@@ -155,4 +155,4 @@ bool AddPolygon(TriangleSurface& s, const std::vector<std::uint32_t>& ids) {
   return ok;
 }
 
-}  // namespace hexmesh::io::detail
+}  // namespace hexmesh
