@@ -2,7 +2,8 @@
 """Independent verification of hexmesh output files.
 
     verify_mesh.py MESH... [--model MODEL.json] [--stats-json STATS.json] [--drm DRM.json]
-                   [--min-sj 0.3] [--no-refine-far D] [--no-gmsh] [--quiet]
+                   [--min-sj 0.3] [--no-refine-far D] [--fit-spec SPEC.json] [--bubble-slack F]
+                   [--no-gmsh] [--quiet]
 
 Reads each mesh (.msh, .vtu, .inp) with meshio -- and a .msh with Gmsh's own reader too --
 and checks it with numpy code written from the definitions, not from hexmesh's C++:
@@ -30,6 +31,19 @@ and checks it with numpy code written from the definitions, not from hexmesh's C
     every body vertex is refined at most one level: max edge >= base edge / 3.0001, the base
     edge being (interval length / divisions) of the DRM interval holding the centroid,
     smallest over the three axes (divisions = ceil(length / baseSize) without --drm).
+  * with --fit-spec SPEC.json (meshes fitted to curved or slanted bodies; see "fitted
+    geometry" below for the format): every interface node (shared by hexes of two
+    materials) lies within maxDistanceRelative (1 %) of its local size (mean incident hex
+    edge length) from the true surfaces (analytic: box, prism with bulge arcs, cylinder,
+    sphere, plane; or an STL's triangles), every listed material volume is within
+    maxVolumeError (0.5 %) of its exact value, and with --stats-json the report's `fit`
+    block (max_distance_relative, volumes[]) agrees with that recomputation.
+
+A model with bodies other than boxes and rectilinear prisms (bulge arcs, slanted edges,
+cylinders, surfaces, files) is "fitted": its exact volumes and DRM planes are not derived
+here (give --fit-spec), the far-refinement check is skipped, vertex bubbles are checked at
+the box and prism vertices only, and bubble sizes may be exceeded by --bubble-slack
+(relative; fitting moves nodes).
 
 Several meshes of one run are also compared with each other. Exits 0 when every check
 passes, 1 with a list of failures otherwise, 2 on bad usage or unreadable files.
@@ -116,6 +130,7 @@ class Model:
         self.domain_material = int(dom.get("material", 0))
         self.domain_name = dom.get("name", "")
         self.bodies = []
+        self.rectilinear = True  # boxes and axis-parallel straight prisms only
         for b in data.get("bodies", []):
             body = {"name": b.get("name", ""), "material": int(b.get("material", 0))}
             if "box" in b:
@@ -130,8 +145,19 @@ class Model:
                 body["high"] = num(p.get("high"))
                 body["outline"] = np.array([[num(q.get("u")), num(q.get("v"))]
                                             for q in p.get("outline", [])])
+            elif "cylinder" in b or "surface" in b or "file" in b:
+                body["kind"] = next(k for k in ("cylinder", "surface", "file") if k in b)
+                self.rectilinear = False
             else:
-                raise ValueError(f"body {body['name']!r} has no box or prism")
+                raise ValueError(f"body {body['name']!r} has no shape")
+            if body["kind"] == "prism":
+                pts = list(b["prism"].get("outline", []))
+                bulged = any(num(q.get("bulge")) != 0 for q in pts)
+                o = body["outline"]
+                slanted = any(o[i][0] != o[(i + 1) % len(o)][0] and o[i][1] != o[(i + 1) % len(o)][1]
+                              for i in range(len(o)))
+                if bulged or slanted:
+                    self.rectilinear = False
             self.bodies.append(body)
         den = data.get("density", {})
         self.base_size = num(get(den, "baseSize", "base_size"))
@@ -152,6 +178,8 @@ class Model:
     def body_vertices(self):
         verts = []
         for b in self.bodies:
+            if b["kind"] not in ("box", "prism"):
+                continue  # cylinders, surfaces, files: no outline vertices here
             if b["kind"] == "box":
                 for r in CORNER_REF:
                     verts.append(b["lo"] + r * (b["hi"] - b["lo"]))
@@ -690,12 +718,16 @@ def verify(d, args, model, stats, drm, fails, log):
 
     if drm is not None:
         check_drm(d, where, drm, geo, centroid, out, fails)
-    elif model is not None:
+    elif model is not None and model.rectilinear:
         check_exact_volumes(d, where, model, out, fails)
 
+    fit_spec = getattr(args, "fit", None)
+    if fit_spec is not None:
+        out.fit = check_fit(d, where, fit_spec, out, stats, fails, log)
+
     if model is not None:
-        check_bubbles(where, model, centroid, max_edge, fails)
-        if args.no_refine_far is not None:
+        check_bubbles(where, model, centroid, max_edge, fails, getattr(args, "bubble_slack", None))
+        if args.no_refine_far is not None and model.rectilinear:
             check_far(where, model, drm, args.no_refine_far, centroid, max_edge, fails)
     log(f"  checked in {time.time() - t0:.1f} s")
     return out
@@ -892,18 +924,19 @@ def check_drm(d, where, drm, geo, centroid, out, fails):
     compare_volumes(d, where, block_volumes(planes, drm.mat), out, fails, "DRM")
 
 
-def check_bubbles(where, model, centroid, max_edge, fails):
+def check_bubbles(where, model, centroid, max_edge, fails, slack=None):
+    slack = 1e-9 if slack is None else slack
     for center, radius, size in model.bubbles:
         d2 = np.sum((centroid - center) ** 2, axis=1)
         sel = d2 < (radius * (1 - 1e-12)) ** 2
-        big = sel & (max_edge > size * (1 + 1e-9))
+        big = sel & (max_edge > size * (1 + slack))
         fails.check(not big.any(), where,
                     f"bubble at {center.tolist()} r={radius} size={size}: {int(big.sum())} of "
                     f"{int(sel.sum())} hexes inside have an edge longer than the size "
                     f"(up to {max_edge[big].max() if big.any() else 0:.6g})")
     if model.vertex_radius > 0:
         r2 = (model.vertex_radius * (1 - 1e-12)) ** 2
-        limit = model.vertex_size * (1 + 1e-9)
+        limit = model.vertex_size * (1 + slack)
         bad_vertices = []
         verts = model.body_vertices()
         candidates = max_edge > limit
@@ -945,6 +978,440 @@ def check_far(where, model, drm, D, centroid, max_edge, fails):
                          f"bubble and body vertex are refined more than one level (max edge < base "
                          f"edge / 3), e.g. centroid {centroid[i].tolist()}: max edge {max_edge[i]:.6g}, "
                          f"base edge {base[i]:.6g}")
+
+
+# ----------------------------------------------------------------------------- fitted geometry
+#
+# Checks of meshes fitted to curved or slanted bodies (--fit-spec SPEC.json): the distance
+# of every interface node (a node shared by hexes of two different materials) from the
+# true surfaces, relative to the node's local size (the mean length of its incident hex
+# edges), and every material's volume against its exact value. The surfaces are analytic
+# (written here from their definitions) or a triangle surface read from an STL file:
+#
+#   {"surfaces": [
+#      {"kind": "box", "min": {x,y,z}, "max": {x,y,z}},
+#      {"kind": "prism", "axis": "Z", "low": 49, "high": 149,
+#       "outline": [{"u": .., "v": .., "bulge": ..}, ...]},      # bulge arcs as in the model
+#      {"kind": "cylinder", "base": {x,y,z}, "axis": {x,y,z}, "radius": r},
+#      {"kind": "sphere", "center": {x,y,z}, "radius": r},
+#      {"kind": "plane", "point": {x,y,z}, "normal": {x,y,z}},
+#      {"kind": "stl", "path": "sphere.stl", "scale": 1}],        # path relative to the spec
+#    "fromModel": true,            # also every box / prism / cylinder body of --model
+#    "volumes": {"2": 1420668.0},  # exact volume per material id
+#    "maxVolumeError": 0.005, "maxDistanceRelative": 0.01,
+#    "statsExactTolerance": 1e-6,  # fit.volumes[].exact_volume vs "volumes" (relative)
+#    "statsDistanceTolerance": 0.002}  # |fit.max_distance_relative - recomputed| (absolute)
+#
+# Each surface may carry "materials": [a, b]: it is then measured only for the nodes that
+# touch hexes of all those materials (a node touching none of the listed surfaces' material
+# sets is measured against all surfaces). A solid's surface is its whole boundary: a prism's
+# or cylinder's side and both caps, with the distance to the nearest of them.
+
+def bulge_arc(p0, p1, b):
+    """Centre, radius, start angle and signed sweep of the DXF bulge arc from p0 to p1."""
+    p0, p1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
+    d = p1 - p0
+    c = math.hypot(d[0], d[1])
+    theta = 4.0 * math.atan(b)                     # included angle, > 0 counter-clockwise
+    left = np.array([-d[1], d[0]]) / c
+    centre = 0.5 * (p0 + p1) + left * (c / 2.0) * (1.0 - b * b) / (2.0 * b)
+    radius = c * (1.0 + b * b) / (4.0 * abs(b))
+    start = math.atan2(p0[1] - centre[1], p0[0] - centre[0])
+    return centre, radius, start, theta
+
+
+def outline_area(outline, bulges):
+    """Area enclosed by an outline with bulge arcs (chord polygon plus the arc segments)."""
+    n = len(outline)
+    area = 0.0
+    for i in range(n):
+        (u0, v0), (u1, v1) = outline[i], outline[(i + 1) % n]
+        area += 0.5 * (u0 * v1 - u1 * v0)
+        b = bulges[i]
+        if b != 0.0:
+            _, r, _, theta = bulge_arc(outline[i], outline[(i + 1) % n], b)
+            # the circular segment between chord and arc, on the arc's side (signed with theta)
+            area += 0.5 * r * r * (theta - math.sin(theta))
+    return abs(area)
+
+
+def _segment_distance(P, a, b):
+    """Distance of every row of P (N, k) from the segment a-b."""
+    ab = b - a
+    L2 = float(ab @ ab)
+    t = np.clip(((P - a) @ ab) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(P))
+    return np.linalg.norm(P - (a + t[:, None] * ab), axis=1)
+
+
+def outline_signed_distance(uv, outline, bulges):
+    """Signed distance of every (u, v) row from an outline with arcs: < 0 inside."""
+    n = len(outline)
+    dist = np.full(len(uv), np.inf)
+    inside = np.zeros(len(uv), dtype=bool)
+    pu, pv = uv[:, 0], uv[:, 1]
+    for i in range(n):
+        p0, p1 = np.asarray(outline[i], float), np.asarray(outline[(i + 1) % n], float)
+        # even-odd over the chord polygon ...
+        (u1, v1), (u2, v2) = p0, p1
+        if v1 != v2:
+            crosses = (v1 > pv) != (v2 > pv)
+            u_at = u1 + (u2 - u1) * (pv - v1) / (v2 - v1)
+            inside ^= crosses & (pu < u_at)
+        b = bulges[i]
+        if b == 0.0:
+            dist = np.minimum(dist, _segment_distance(uv, p0, p1))
+            continue
+        centre, r, start, theta = bulge_arc(p0, p1, b)
+        rel = uv - centre
+        rad = np.hypot(rel[:, 0], rel[:, 1])
+        ang = np.arctan2(rel[:, 1], rel[:, 0]) - start
+        # angle from the start along the arc's direction, in [0, 2 pi)
+        ang = np.mod(ang if theta > 0 else -ang, 2 * math.pi)
+        on_span = ang <= abs(theta)
+        d_arc = np.where(on_span, np.abs(rad - r),
+                         np.minimum(np.linalg.norm(uv - p0, axis=1), np.linalg.norm(uv - p1, axis=1)))
+        dist = np.minimum(dist, d_arc)
+        # ... toggled in the circular segment between the chord and the arc
+        chord = p1 - p0
+        side = chord[0] * (pv - p0[1]) - chord[1] * (pu - p0[0])  # > 0: left of the chord
+        arc_side = side < 0 if theta > 0 else side > 0           # a ccw arc bulges right
+        inside ^= (rad < r) & arc_side
+    return np.where(inside, -dist, dist)
+
+
+def _extrusion_distance(s, w):
+    """Distance from the boundary of {s <= 0} x {w <= 0} given the signed distances s (in
+    the section) and w (along the extrusion)."""
+    out = np.hypot(np.maximum(s, 0.0), np.maximum(w, 0.0))
+    inn = np.minimum(-s, -w)
+    return np.where((s <= 0) & (w <= 0), inn, out)
+
+
+def _vec(p):
+    if isinstance(p, dict):
+        return point(p)
+    return np.asarray(p, dtype=float)
+
+
+class AnalyticSurface:
+    """One true surface of the fit spec; distance(P) is the unsigned distance of (N, 3) P."""
+
+    def __init__(self, spec, base_dir="."):
+        self.kind = spec.get("kind")
+        self.materials = [int(m) for m in spec.get("materials", [])]
+        self.label = spec.get("name", self.kind)
+        k = self.kind
+        if k == "box":
+            self.lo, self.hi = _vec(spec["min"]), _vec(spec["max"])
+        elif k == "prism":
+            self.axis = AXIS_INDEX[spec["axis"]] if isinstance(spec["axis"], str) else int(spec["axis"])
+            self.low, self.high = num(spec.get("low")), num(spec.get("high"))
+            self.outline = [(num(q.get("u")), num(q.get("v"))) for q in spec["outline"]]
+            self.bulges = [num(q.get("bulge")) for q in spec["outline"]]
+        elif k == "cylinder":
+            self.base, self.axis_vec = _vec(spec["base"]), _vec(spec["axis"])
+            self.radius = num(spec["radius"])
+        elif k == "sphere":
+            self.center, self.radius = _vec(spec["center"]), num(spec["radius"])
+        elif k == "plane":
+            n = _vec(spec["normal"])
+            self.normal = n / np.linalg.norm(n)
+            self.offset = float(self.normal @ _vec(spec["point"]))
+        elif k == "stl":
+            path = spec["path"]
+            if not os.path.isabs(path):
+                path = os.path.join(base_dir, path)
+            self.triangles = read_stl_triangles(path) * float(spec.get("scale", 1.0))
+        else:
+            raise ValueError(f"unknown surface kind {k!r}")
+
+    def volume(self):
+        k = self.kind
+        if k == "box":
+            return float(np.prod(self.hi - self.lo))
+        if k == "prism":
+            return outline_area(self.outline, self.bulges) * (self.high - self.low)
+        if k == "cylinder":
+            return math.pi * self.radius ** 2 * float(np.linalg.norm(self.axis_vec))
+        if k == "sphere":
+            return 4.0 / 3.0 * math.pi * self.radius ** 3
+        if k == "stl":
+            return triangles_volume(self.triangles)
+        return None
+
+    def distance(self, P, search_radius=None):
+        k = self.kind
+        if k == "box":
+            c, h = 0.5 * (self.lo + self.hi), 0.5 * (self.hi - self.lo)
+            q = np.abs(P - c) - h
+            out = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+            inn = -np.max(q, axis=1)
+            return np.where(np.all(q <= 0, axis=1), inn, out)
+        if k == "prism":
+            a = self.axis
+            ua, va = UV_AXES[a]
+            s = outline_signed_distance(P[:, [ua, va]], self.outline, self.bulges)
+            w = np.maximum(self.low - P[:, a], P[:, a] - self.high)
+            return _extrusion_distance(s, w)
+        if k == "cylinder":
+            L = float(np.linalg.norm(self.axis_vec))
+            e = self.axis_vec / L
+            rel = P - self.base
+            t = rel @ e
+            r = np.linalg.norm(rel - t[:, None] * e, axis=1)
+            return _extrusion_distance(r - self.radius, np.maximum(-t, t - L))
+        if k == "sphere":
+            return np.abs(np.linalg.norm(P - self.center, axis=1) - self.radius)
+        if k == "plane":
+            return np.abs(P @ self.normal - self.offset)
+        return triangle_set_distance(P, self.triangles, search_radius)
+
+
+def read_stl_triangles(path):
+    """(T, 3, 3) triangles of an ASCII or binary STL (binary told by its size)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if len(data) >= 84:
+        n = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+        if len(data) == 84 + 50 * n:
+            rec = np.frombuffer(data, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]),
+                                count=n, offset=84)
+            return rec["v"].astype(float)
+    verts = [tuple(float(x) for x in line.split()[1:4])
+             for line in data.decode("ascii", "replace").splitlines() if line.strip().startswith("vertex")]
+    if not verts or len(verts) % 3:
+        raise ValueError(f"{path}: not an STL file with whole triangles")
+    return np.array(verts, dtype=float).reshape(-1, 3, 3)
+
+
+def triangles_volume(T):
+    """Signed volume enclosed by triangles (divergence theorem; > 0 for outward ones)."""
+    return float(np.einsum("ij,ij->i", T[:, 0], np.cross(T[:, 1], T[:, 2])).sum() / 6.0)
+
+
+def _point_triangle_distance(P, A, B, C):
+    """Row-wise distance of points P from triangles ABC (all (K, 3))."""
+    n = np.cross(B - A, C - A)
+    nn = np.einsum("ij,ij->i", n, n)
+    good = nn > 0
+    nn = np.where(good, nn, 1.0)
+    # barycentric coordinates of the projection
+    ap = P - A
+    d_plane = np.einsum("ij,ij->i", ap, n) / np.sqrt(nn)
+    proj = P - (d_plane / np.sqrt(nn))[:, None] * n
+    def edge_side(X, Y):
+        return np.einsum("ij,ij->i", np.cross(Y - X, proj - X), n)
+    inside = good & (edge_side(A, B) >= 0) & (edge_side(B, C) >= 0) & (edge_side(C, A) >= 0)
+    def seg(X, Y):
+        xy = Y - X
+        L2 = np.einsum("ij,ij->i", xy, xy)
+        t = np.clip(np.einsum("ij,ij->i", P - X, xy) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+        return np.linalg.norm(P - (X + t[:, None] * xy), axis=1)
+    d_edges = np.minimum(np.minimum(seg(A, B), seg(B, C)), seg(C, A))
+    return np.where(inside, np.abs(d_plane), d_edges)
+
+
+def triangle_set_distance(P, T, search_radius=None):
+    """Unsigned distance of every point from a set of triangles (T, 3, 3). Exact for the
+    points within search_radius of the set (every triangle whose box, grown by the radius,
+    holds the point is tried); inf for the others. search_radius None: the largest triangle
+    extent (then every point that close is exact)."""
+    lo_t, hi_t = T.min(axis=1), T.max(axis=1)
+    ext = float(np.max(hi_t - lo_t)) if len(T) else 0.0
+    r = ext if search_radius is None else float(search_radius)
+    lo_t, hi_t = lo_t - r, hi_t + r
+    cell = max(float(np.median(np.max(hi_t - lo_t, axis=1))), 1e-12)
+    origin = lo_t.min(axis=0)
+    i0 = np.floor((lo_t - origin) / cell).astype(np.int64)
+    i1 = np.floor((hi_t - origin) / cell).astype(np.int64)
+    dims = np.maximum(np.floor((hi_t.max(axis=0) - origin) / cell).astype(np.int64) + 1, 1)
+    span = i1 - i0 + 1
+    counts = np.prod(span, axis=1)
+    tri = np.repeat(np.arange(len(T)), counts)
+    local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    sx, sy = span[tri, 0], span[tri, 1]
+    ci = i0[tri] + np.stack([local % sx, (local // sx) % sy, local // (sx * sy)], axis=1)
+    keys = (ci[:, 2] * dims[1] + ci[:, 1]) * dims[0] + ci[:, 0]
+    order = np.argsort(keys, kind="stable")
+    keys, tri = keys[order], tri[order]
+    out = np.full(len(P), np.inf)
+    pc = np.floor((P - origin) / cell).astype(np.int64)
+    ok = np.all((pc >= 0) & (pc < dims), axis=1)
+    pk = (pc[:, 2] * dims[1] + pc[:, 1]) * dims[0] + pc[:, 0]
+    start = np.searchsorted(keys, pk, side="left")
+    stop = np.searchsorted(keys, pk, side="right")
+    n_cand = np.where(ok, stop - start, 0)
+    # in chunks of about a million point-triangle pairs
+    idx = np.flatnonzero(n_cand > 0)
+    cum = np.cumsum(n_cand[idx])
+    begin = 0
+    while begin < len(idx):
+        done = int(cum[begin - 1]) if begin else 0
+        end = max(int(np.searchsorted(cum, done + 1_000_000, side="right")), begin + 1)
+        sel = idx[begin:end]
+        c = n_cand[sel]
+        pts = np.repeat(sel, c)
+        loc = np.arange(int(c.sum())) - np.repeat(np.cumsum(c) - c, c)
+        tris = tri[np.repeat(start[sel], c) + loc]
+        d = _point_triangle_distance(P[pts], T[tris, 0], T[tris, 1], T[tris, 2])
+        np.minimum.at(out, pts, d)
+        begin = end
+    if search_radius is not None:
+        out[out > r] = np.inf
+    return out
+
+
+class FitSpec:
+    def __init__(self, data, base_dir, model_data=None):
+        self.surfaces = [AnalyticSurface(s, base_dir) for s in data.get("surfaces", [])]
+        if get(data, "fromModel", "from_model", default=False) and model_data is not None:
+            self.surfaces += surfaces_of_model(model_data)
+        self.volumes = {int(k): float(v) for k, v in (data.get("volumes") or {}).items()}
+        self.max_volume_error = float(get(data, "maxVolumeError", "max_volume_error", default=0.005))
+        self.max_distance_relative = float(get(data, "maxDistanceRelative", "max_distance_relative",
+                                               default=0.01))
+        self.stats_exact_tolerance = float(get(data, "statsExactTolerance", "stats_exact_tolerance",
+                                               default=1e-6))
+        self.stats_distance_tolerance = float(get(data, "statsDistanceTolerance", "stats_distance_tolerance",
+                                                  default=0.002))
+
+
+def surfaces_of_model(model_data):
+    """The true surface of every box, prism and cylinder body of a model JSON."""
+    out = []
+    for b in model_data.get("bodies", []):
+        mat = int(b.get("material", 0))
+        for kind in ("box", "prism", "cylinder"):
+            if kind in b:
+                spec = dict(b[kind], kind=kind, name=b.get("name", kind), materials=[mat])
+                out.append(AnalyticSurface(spec))
+    return out
+
+
+def interface_nodes(H, material, N):
+    """Bool mask of the nodes shared by hexes of two different materials, and per material
+    the mask of the nodes its hexes use."""
+    has = {}
+    for m in np.unique(material):
+        mask = np.zeros(N, dtype=bool)
+        mask[H[material == m].ravel()] = True
+        has[int(m)] = mask
+    count = np.zeros(N, dtype=np.int64)
+    for mask in has.values():
+        count += mask
+    return count >= 2, has
+
+
+def node_local_size(P, H, N):
+    """Mean length of the distinct hex edges at every node."""
+    e0 = H[:, HEX_EDGES[:, 0]].ravel().astype(np.int64)
+    e1 = H[:, HEX_EDGES[:, 1]].ravel().astype(np.int64)
+    k = np.unique(np.minimum(e0, e1) * N + np.maximum(e0, e1))
+    a, b = k // N, k % N
+    length = np.linalg.norm(P[a] - P[b], axis=1)
+    total = np.bincount(a, weights=length, minlength=N) + np.bincount(b, weights=length, minlength=N)
+    deg = np.bincount(a, minlength=N) + np.bincount(b, minlength=N)
+    return total / np.maximum(deg, 1)
+
+
+class FitResult:
+    def __init__(self):
+        self.interface_nodes = 0
+        self.max_distance = 0.0
+        self.max_distance_relative = 0.0
+        self.worst = None
+        self.volume_errors = {}
+
+
+def check_fit(d, where, spec, out, stats, fails, log):
+    """Interface-node distances and material volumes of a fitted mesh."""
+    P, H = d.points, d.hexes
+    N = len(P)
+    res = FitResult()
+    iface, has = interface_nodes(H, d.material, N)
+    idx = np.flatnonzero(iface)
+    res.interface_nodes = len(idx)
+    if spec.surfaces and len(idx):
+        size = node_local_size(P, H, N)[idx]
+        Q = P[idx]
+        best = np.full(len(idx), np.inf)
+        measured = np.zeros(len(idx), dtype=bool)
+        dists = []
+        for s in spec.surfaces:
+            radius = 2.0 * spec.max_distance_relative * float(size.max()) + 1e-9
+            dist = s.distance(Q, search_radius=radius) if s.kind == "stl" else s.distance(Q)
+            sel = np.ones(len(idx), dtype=bool)
+            for m in s.materials:
+                sel &= has.get(m, np.zeros(N, dtype=bool))[idx]
+            dists.append(dist)
+            best = np.where(sel, np.minimum(best, dist), best)
+            measured |= sel
+        if not measured.all():
+            every = np.min(np.stack(dists), axis=0)
+            best = np.where(measured, best, every)
+        rel = best / size
+        i = int(np.argmax(rel))
+        res.max_distance_relative = float(rel[i])
+        res.max_distance = float(best.max())
+        res.worst = Q[i]
+        bad = rel > spec.max_distance_relative
+        log(f"  fit: {len(idx)} interface nodes; distance from the true surfaces max "
+            f"{res.max_distance:.4g} ({res.max_distance_relative:.4%} of the local size, at "
+            f"{np.round(Q[i], 4).tolist()}, size {size[i]:.4g}); mean {float(rel.mean()):.3%}")
+        fails.check(not bad.any(), where,
+                    f"{int(bad.sum())} of {len(idx)} interface nodes are farther than "
+                    f"{spec.max_distance_relative:.3%} of the local size from the true surfaces: up to "
+                    f"{res.max_distance_relative:.4%} (distance {float(best[i]):.4g}) at {Q[i].tolist()}")
+    for m, exact in sorted(spec.volumes.items()):
+        mine = out.volume.get(m, 0.0)
+        err = (mine - exact) / exact
+        res.volume_errors[m] = err
+        log(f"  fit: material {m} {d.material_names.get(m, '')!r}: volume {mine:.10g}, exact {exact:.10g}, "
+            f"relative error {err:+.4%}")
+        fails.check(abs(err) <= spec.max_volume_error, where,
+                    f"material {m} {d.material_names.get(m, '')!r}: volume {mine!r} differs from the exact "
+                    f"{exact!r} by {err:+.4%} (limit {spec.max_volume_error:.3%})")
+    if stats is not None:
+        compare_fit_stats(where, stats, spec, res, out, fails)
+    return res
+
+
+def compare_fit_stats(where, stats, spec, res, out, fails):
+    """The report's fit block against the recomputation from the file."""
+    fit = stats.get("fit")
+    if fit is None:
+        fails.add(where, "the stats have no 'fit' block")
+        return
+    g = lambda k, default=0.0: fit.get(k, fit.get(re.sub(r"_(\w)", lambda m: m.group(1).upper(), k), default))
+    theirs = float(g("max_distance_relative"))
+    if spec.surfaces:
+        fails.check(theirs <= spec.max_distance_relative, where,
+                    f"stats fit.max_distance_relative {theirs!r} > {spec.max_distance_relative}")
+        fails.check(abs(theirs - res.max_distance_relative) <= spec.stats_distance_tolerance, where,
+                    f"stats fit.max_distance_relative {theirs!r} != recomputed {res.max_distance_relative!r} "
+                    f"(tolerance {spec.stats_distance_tolerance})")
+    vols = g("volumes", []) or []
+    seen = set()
+    for v in vols:
+        m = int(v.get("material", 0))
+        seen.add(m)
+        gv = lambda k, default=0.0: v.get(k, v.get(re.sub(r"_(\w)", lambda mm: mm.group(1).upper(), k), default))
+        mesh_v, exact_v = float(gv("mesh_volume")), float(gv("exact_volume"))
+        rel_v = float(gv("relative_error"))
+        known = bool(gv("exact_known", True))
+        fails.check(close(mesh_v, out.volume.get(m, 0.0), 1e-6), where,
+                    f"stats fit.volumes material {m}: mesh_volume {mesh_v!r}, file {out.volume.get(m, 0.0)!r}")
+        if known and exact_v > 0:
+            fails.check(abs(rel_v - (mesh_v - exact_v) / exact_v) <= 1e-9, where,
+                        f"stats fit.volumes material {m}: relative_error {rel_v!r} != "
+                        f"(mesh - exact) / exact {(mesh_v - exact_v) / exact_v!r}")
+        if m in spec.volumes:
+            fails.check(known, where, f"stats fit.volumes material {m}: exact_known is false")
+            fails.check(close(exact_v, spec.volumes[m], spec.stats_exact_tolerance), where,
+                        f"stats fit.volumes material {m}: exact_volume {exact_v!r} != {spec.volumes[m]!r} "
+                        f"(tolerance {spec.stats_exact_tolerance:g})")
+    for m in spec.volumes:
+        fails.check(m in seen, where, f"stats fit.volumes has no entry for material {m}")
 
 
 # ----------------------------------------------------------------------------- gmsh
@@ -1022,12 +1489,27 @@ def main(argv=None):
     ap.add_argument("--min-sj", type=float, default=0.3, help="lowest allowed scaled Jacobian (0.3)")
     ap.add_argument("--no-refine-far", type=float, default=None, metavar="D",
                     help="hexes farther than D from every bubble and body vertex are refined <= 1 level")
+    ap.add_argument("--fit-spec", help="true surfaces and exact volumes of a fitted mesh (JSON)")
+    ap.add_argument("--bubble-slack", type=float, default=None, metavar="F",
+                    help="bubble edges may exceed the size by this fraction (default 1e-9; "
+                         "0.5 for fitted models unless given)")
     ap.add_argument("--no-gmsh", action="store_true", help="do not read .msh files with Gmsh too")
     ap.add_argument("--quiet", action="store_true", help="print failures only")
     args = ap.parse_args(argv)
 
     log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
-    model = Model(load_json(args.model, "model")) if args.model else None
+    model_data = load_json(args.model, "model") if args.model else None
+    model = Model(model_data) if args.model else None
+    args.fit = None
+    if args.fit_spec:
+        try:
+            args.fit = FitSpec(load_json(args.fit_spec, "fit spec"),
+                               os.path.dirname(os.path.abspath(args.fit_spec)), model_data)
+        except (KeyError, ValueError, OSError) as e:
+            print(f"verify_mesh: bad fit spec {args.fit_spec}: {type(e).__name__}: {e}", file=sys.stderr)
+            return 2
+    if args.bubble_slack is None and model is not None and not model.rectilinear:
+        args.bubble_slack = 0.5
     stats = load_json(args.stats, "stats") if args.stats else None
     drm = Drm(load_json(args.drm, "DRM")) if args.drm else None
 
