@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -217,10 +218,38 @@ int FailCall(const grpc::Status& status, const CommonOptions& common, const std:
 }
 
 
+// Every body given as file.path without data: the file is read (relative to the model
+// file's directory, absolute paths as they are) into data, so that a local run and a server
+// get the same bytes; `path` stays, as the name the messages use. A file shared by several
+// bodies (DXF layers) is read once.
+Status ReadGeometryFiles(v1::MeshRequest& request, const std::string& model_path) {
+  std::map<std::string, std::string> read;
+  for (int i = 0; i < request.bodies_size(); ++i) {
+    v1::Body& body = *request.mutable_bodies(i);
+    if (!body.has_file() || !body.file().data().empty() || body.file().path().empty()) continue;
+    const std::string& given = body.file().path();
+    const std::string label =
+        "bodies[" + std::to_string(i) + "]" + (body.name().empty() ? "" : " (" + body.name() + ")");
+    const std::string resolved = ResolveBeside(model_path, given);
+    auto it = read.find(resolved);
+    if (it == read.end()) {
+      auto bytes = ReadWholeFile(resolved);
+      if (!bytes) return InvalidArgument(label + ": file.path \"" + given + "\": " + bytes.error().message);
+      it = read.emplace(resolved, std::move(*bytes)).first;
+    }
+    if (it->second.empty())
+      return InvalidArgument(label + ": file.path \"" + given + "\": the file '" + resolved +
+                             "' is empty (0 bytes)");
+    body.mutable_file()->set_data(it->second);
+  }
+  return {};
+}
+
 // Reads and converts the model file; on failure prints the error and sets `exit_code`.
 struct LoadedModel {
   v1::MeshRequest request;
   Model model;
+  std::vector<std::string> warnings;  // of the CAD readers (ModelFromProto)
 };
 
 std::optional<LoadedModel> LoadModel(const std::string& path, int* exit_code) {
@@ -234,12 +263,23 @@ std::optional<LoadedModel> LoadModel(const std::string& path, int* exit_code) {
     *exit_code = FailWith(request.error(), path);
     return std::nullopt;
   }
-  auto model = convert::ModelFromProto(*request);
+  if (Status s = ReadGeometryFiles(*request, path); !s) {
+    *exit_code = FailWith(s.error(), path);
+    return std::nullopt;
+  }
+  std::vector<std::string> warnings;
+  auto model = convert::ModelFromProto(*request, &warnings);
   if (!model) {
     *exit_code = FailWith(model.error(), path);
     return std::nullopt;
   }
-  return LoadedModel{std::move(*request), std::move(*model)};
+  return LoadedModel{std::move(*request), std::move(*model), std::move(warnings)};
+}
+
+// The readers' warnings, for the commands without a quality report.
+void PrintWarnings(const std::vector<std::string>& warnings, const CommonOptions& common) {
+  if (common.quiet) return;
+  for (const std::string& w : warnings) std::cerr << "hexmesh: warning: " << w << std::endl;
 }
 
 // Output paths: a failed check of one of them (before any work) exits 74.
@@ -369,7 +409,7 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
       return FailWith(result.error(), context);
     }
     local_result = std::move(*result);
-    report = convert::QualityToProto(*local_result, loaded->model.name);
+    report = convert::QualityToProto(*local_result, loaded->model.name, loaded->warnings);
   } else {
     grpc::Status status = RemoteGenerate(
         loaded->request, Remote(common),
@@ -408,6 +448,7 @@ int RunRecognize(const RecognizeCommand& command, const CommonOptions& common) {
   auto loaded = LoadModel(command.model_path, &exit_code);
   if (!loaded) return exit_code;
 
+  PrintWarnings(loaded->warnings, common);
   if (Status s = ValidateModel(loaded->model); !s) return FailWith(s.error(), command.model_path);
 
   if (!common.server.empty()) {

@@ -27,6 +27,13 @@ std::string DirectoryOf(const std::string& path) {
 
 }  // namespace
 
+std::string ResolveBeside(const std::string& base_file, const std::string& path) {
+  if (path.empty() || path.front() == '/') return path;
+  if (base_file.find('/') == std::string::npos) return path;
+  const std::string dir = DirectoryOf(base_file);
+  return dir == "/" ? "/" + path : dir + "/" + path;
+}
+
 Result<std::string> ReadWholeFile(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr) return InvalidArgument("cannot read '" + path + "': " + ErrnoText(errno));

@@ -20,6 +20,11 @@ Status WriteFileAtomic(const std::string& path, std::string_view contents);
 // writable, and `path` is not a directory. Same error text as WriteFileAtomic.
 Status CheckWritable(const std::string& path);
 
+// `path` as seen from the directory of the file `base_file`: an absolute path as it is, a
+// relative one joined to base_file's directory ("models/m.json" + "coil.stl" ->
+// "models/coil.stl"; "m.json" + "coil.stl" -> "coil.stl").
+std::string ResolveBeside(const std::string& base_file, const std::string& path);
+
 // The lower-case extension of `path` including the dot (".msh"), or "" when none.
 std::string Extension(const std::string& path);
 

@@ -51,6 +51,26 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std:
         << im.hexes_below_target_before() << " -> " << im.hexes_below_target_after() << " hexes below "
         << Fmt("%.2f", im.target_min_sj()) << " (" << im.nodes_moved() << " nodes moved)\n";
   }
+  if (r.has_fit() && r.fit().solids() > 0) {
+    const v1::FitStats& f = r.fit();
+    out << "fitting\n";
+    out << "  solids           " << f.solids() << "   (curved or slanted bodies; " << f.interface_nodes()
+        << " interface nodes, " << f.feature_nodes() << " on sharp features)\n";
+    out << "  node distance    max " << Fmt("%.3g", 100.0 * f.max_distance_relative()) << "% of the local size ("
+        << G(f.max_distance()) << ")\n";
+    out << "  padding hexes    " << f.padding_hexes() << "\n";
+    if (f.volumes_size() > 0) {
+      std::size_t name_width = 4;
+      for (const auto& v : f.volumes()) name_width = std::max(name_width, v.name().size());
+      out << "  volume error     " << PadLeft("id", 4) << "  " << Pad("name", name_width) << "  "
+          << PadLeft("exact", 14) << "  " << PadLeft("error", 9) << "\n";
+      for (const auto& v : f.volumes()) {
+        out << "                   " << PadLeft(std::to_string(v.material()), 4) << "  " << Pad(v.name(), name_width)
+            << "  " << PadLeft(v.exact_known() ? G(v.exact_volume()) : std::string("unknown"), 14) << "  "
+            << PadLeft(v.exact_known() ? Fmt("%+.3f%%", 100.0 * v.relative_error()) : std::string("-"), 9) << "\n";
+      }
+    }
+  }
 
   if (r.materials_size() > 0) {
     std::size_t name_width = 4;

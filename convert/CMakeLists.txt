@@ -12,5 +12,7 @@ add_library(hexmesh_convert STATIC
 add_library(hexmesh::convert ALIAS hexmesh_convert)
 target_include_directories(hexmesh_convert PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hexmesh_convert PUBLIC hexmesh::core hexmesh::proto gRPC::grpc++)
+# The CAD readers (GeometryFile bodies); not in the public headers.
+target_link_libraries(hexmesh_convert PRIVATE hexmesh::io)
 target_compile_features(hexmesh_convert PUBLIC cxx_std_17)
 hexmesh_warnings(hexmesh_convert)

@@ -1,10 +1,15 @@
 #include "convert/model_from_proto.h"
 
+#include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <utility>
+
+#include "io/geometry_readers.h"
 
 namespace hexmesh::convert {
 namespace {
@@ -47,17 +52,142 @@ Result<Prism> PrismFromProto(const v1::Prism& prism, const std::string& path) {
   out.outline.reserve(static_cast<std::size_t>(prism.outline_size()));
   for (int i = 0; i < prism.outline_size(); ++i) {
     const v1::OutlinePoint& p = prism.outline(i);
-    if (p.bulge() != 0.0) {
-      return InvalidArgument(Indexed(path + ".outline", i) + ".bulge: " + Num(p.bulge()) +
-                             " is not supported yet, only straight edges (bulge 0); arcs come "
-                             "with the CAD-geometry work");
-    }
     out.outline.emplace_back(p.u(), p.v());
+  }
+  // Bulges only when one is nonzero (an all-straight outline keeps an empty vector); range
+  // and finiteness are ValidateModel's.
+  bool any_bulge = false;
+  for (const v1::OutlinePoint& p : prism.outline()) any_bulge = any_bulge || p.bulge() != 0.0;
+  if (any_bulge) {
+    out.bulge.reserve(out.outline.size());
+    for (const v1::OutlinePoint& p : prism.outline()) out.bulge.push_back(p.bulge());
   }
   return out;
 }
 
-Result<Body> BodyFromProto(const v1::Body& body, const std::string& path) {
+Result<Cylinder> CylinderFromProto(const v1::Cylinder& cylinder, const std::string& path) {
+  if (!cylinder.has_base()) return InvalidArgument(path + ".base: not set (the centre of the base disc)");
+  if (!cylinder.has_axis())
+    return InvalidArgument(path + ".axis: not set (from the base centre to the top centre: direction and length)");
+  Cylinder out;
+  out.base = PointFromProto(cylinder.base());
+  out.axis = PointFromProto(cylinder.axis());
+  out.radius = cylinder.radius();
+  return out;
+}
+
+Result<SurfaceSolid> SurfaceFromProto(const v1::Surface& surface, const std::string& path) {
+  const int nv = surface.vertices_size();
+  const int nt = surface.triangles_size();
+  if (nv % 3 != 0)
+    return InvalidArgument(path + ".vertices: " + std::to_string(nv) +
+                           " numbers, not a multiple of 3 (x, y, z of each vertex)");
+  if (nt % 3 != 0)
+    return InvalidArgument(path + ".triangles: " + std::to_string(nt) +
+                           " indices, not a multiple of 3 (three vertex indices per triangle)");
+  const std::uint64_t vertices = static_cast<std::uint64_t>(nv / 3);
+  for (int i = 0; i < nt; ++i) {
+    const std::uint32_t v = surface.triangles(i);
+    if (v >= vertices)
+      return InvalidArgument(Indexed(path + ".triangles", i) + ": vertex index " + std::to_string(v) +
+                             " is out of range (" + std::to_string(vertices) + " vertices)");
+  }
+  SurfaceSolid out;
+  out.source = "inline surface";
+  out.surface.name = out.source;
+  out.surface.vertices.assign(surface.vertices().begin(), surface.vertices().end());
+  out.surface.triangles.assign(surface.triangles().begin(), surface.triangles().end());
+  return out;
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string Quoted(const std::string& s) { return "\"" + s + "\""; }
+
+// "bodies[1] (coil)": how errors about a body's contents (not one field) name it.
+std::string BodyLabel(const std::string& path, const std::string& name) {
+  return name.empty() ? path : path + " (" + name + ")";
+}
+
+Result<SurfaceSolid> FileFromProto(const v1::GeometryFile& file, const std::string& path, const std::string& label,
+                                   std::vector<std::string>* warnings) {
+  const std::string format = Lower(file.format());
+  if (format.empty())
+    return InvalidArgument(path + ".format: not set; must be \"dxf\", \"stl\" or \"obj\"");
+  if (format != "dxf" && format != "stl" && format != "obj")
+    return InvalidArgument(path + ".format: " + Quoted(file.format()) +
+                           " is not supported; must be \"dxf\", \"stl\" or \"obj\"");
+  if (file.data().empty()) {
+    if (!file.path().empty())
+      return InvalidArgument(path + ": path " + Quoted(file.path()) +
+                             " is not read by the server; send the file's bytes in data (the hexmesh CLI does "
+                             "this)");
+    return InvalidArgument(path + ".data: not set (the file's bytes; base64 in JSON)");
+  }
+  const double scale = file.scale();
+  if (!std::isfinite(scale) || scale < 0)
+    return InvalidArgument(path + ".scale: must be a finite number > 0, or 0 for the default (got " + Num(scale) +
+                           ")");
+  if (format != "dxf" && !file.layer().empty())
+    return InvalidArgument(path + ".layer: " + Quoted(file.layer()) + " is set, but only DXF files have layers");
+
+  std::string upper = format;
+  for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  // How the file is named in messages: its path when the client kept it, else its format.
+  const std::string source = upper + (file.path().empty() ? std::string(" data") : " file " + file.path());
+  const std::string_view bytes = file.data();
+  auto body_error = [&label](const Error& e) { return Error{e.code, label + ": " + e.message}; };
+
+  SurfaceSolid out;
+  std::vector<std::string> read_warnings;
+  if (format == "dxf") {
+    io::DxfOptions options;
+    options.layer = file.layer();
+    options.scale = scale;
+    auto read = io::ReadDxf(bytes, options, source);
+    if (!read) {
+      Error e = read.error();
+      if (!file.layer().empty()) {
+        // Name the layers there are, so that a misspelt layer is easy to fix.
+        auto all = io::ReadDxf(bytes, io::DxfOptions{std::string(), scale}, source);
+        if (all) {
+          std::string layers;
+          for (const io::DxfLayer& l : all->layers)
+            layers += (layers.empty() ? "" : ", ") + Quoted(l.name) + " (" + std::to_string(l.entities) +
+                      (l.entities == 1 ? " entity)" : " entities)");
+          e.message += "; the layers with supported entities are " + layers;
+        }
+      }
+      return body_error(e);
+    }
+    read_warnings = std::move(read->warnings);
+    if (read->layers.size() > 1) {
+      std::string names;
+      for (const io::DxfLayer& l : read->layers) names += (names.empty() ? "" : ", ") + Quoted(l.name);
+      read_warnings.push_back("the layers " + names +
+                              " were merged into one body (set file.layer to make a body of one layer)");
+    }
+    for (const io::DxfLayer& l : read->layers) out.surface.append(l.surface);
+    out.source = source + (file.layer().empty() ? std::string() : ", layer " + read->layers.front().name);
+  } else {
+    auto read = format == "stl" ? io::ReadStl(bytes, source) : io::ReadObj(bytes, source);
+    if (!read) return body_error(read.error());
+    out.surface = std::move(read->surface);
+    read_warnings = std::move(read->warnings);
+    if (scale > 0 && scale != 1.0)
+      for (double& v : out.surface.vertices) v *= scale;
+    out.source = source;
+  }
+  out.surface.name = out.source;
+  if (warnings != nullptr)
+    for (const std::string& w : read_warnings) warnings->push_back(label + ": " + source + ": " + w);
+  return out;
+}
+
+Result<Body> BodyFromProto(const v1::Body& body, const std::string& path, std::vector<std::string>* warnings) {
   Body out;
   out.name = body.name();
   out.material = body.material();
@@ -74,16 +204,36 @@ Result<Body> BodyFromProto(const v1::Body& body, const std::string& path) {
       out.shape = std::move(*prism);
       break;
     }
+    case v1::Body::kCylinder: {
+      auto cylinder = CylinderFromProto(body.cylinder(), path + ".cylinder");
+      if (!cylinder) return cylinder.error();
+      out.shape = std::move(*cylinder);
+      break;
+    }
+    case v1::Body::kSurface: {
+      auto surface = SurfaceFromProto(body.surface(), path + ".surface");
+      if (!surface) return surface.error();
+      out.shape = std::move(*surface);
+      break;
+    }
+    case v1::Body::kFile: {
+      auto file = FileFromProto(body.file(), path + ".file", BodyLabel(path, body.name()), warnings);
+      if (!file) return file.error();
+      out.shape = std::move(*file);
+      break;
+    }
     case v1::Body::SHAPE_NOT_SET:
     default:
-      return InvalidArgument(path + ": no shape; set exactly one of \"box\", \"prism\"");
+      return InvalidArgument(path +
+                             ": no shape; set exactly one of \"box\", \"prism\", \"cylinder\", \"surface\", "
+                             "\"file\"");
   }
   return out;
 }
 
 }  // namespace
 
-Result<Model> ModelFromProto(const v1::MeshRequest& request) {
+Result<Model> ModelFromProto(const v1::MeshRequest& request, std::vector<std::string>* warnings) {
   Model model;
   model.name = request.name();
 
@@ -98,7 +248,7 @@ Result<Model> ModelFromProto(const v1::MeshRequest& request) {
 
   model.bodies.reserve(static_cast<std::size_t>(request.bodies_size()));
   for (int i = 0; i < request.bodies_size(); ++i) {
-    auto body = BodyFromProto(request.bodies(i), Indexed("bodies", i));
+    auto body = BodyFromProto(request.bodies(i), Indexed("bodies", i), warnings);
     if (!body) return body.error();
     model.bodies.push_back(std::move(*body));
   }

@@ -61,8 +61,15 @@ v1::QualityReport QualityToProto(const QualityReport& quality, const std::string
   return out;
 }
 
-v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name) {
+v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name,
+                                 const std::vector<std::string>& input_warnings) {
   v1::QualityReport out = QualityToProto(result.quality, name, result.recognition.lost, result.refinement);
+  if (!input_warnings.empty()) {
+    google::protobuf::RepeatedPtrField<std::string> core_warnings;
+    core_warnings.Swap(out.mutable_warnings());
+    for (const std::string& w : input_warnings) out.add_warnings(w);
+    for (std::string& w : core_warnings) out.add_warnings(std::move(w));
+  }
   const ImproveFigures& f = result.improve;
   v1::ImproveStats* pi = out.mutable_improve();
   pi->set_target_min_sj(f.target_min_sj);
@@ -71,6 +78,30 @@ v1::QualityReport QualityToProto(const MeshResult& result, const std::string& na
   pi->set_hexes_below_target_before(U32(f.hexes_below_target_before));
   pi->set_hexes_below_target_after(U32(f.hexes_below_target_after));
   pi->set_nodes_moved(U32(f.nodes_moved));
+
+  const FitFigures& fit = result.fit;
+  v1::FitStats* pf = out.mutable_fit();
+  pf->set_solids(U32(fit.solids));
+  pf->set_hexes_relabelled(U32(fit.hexes_relabelled));
+  pf->set_interface_quads(U32(fit.interface_quads));
+  pf->set_interface_nodes(U32(fit.interface_nodes));
+  pf->set_feature_nodes(U32(fit.feature_nodes));
+  pf->set_padding_hexes(U32(fit.padding_hexes));
+  pf->set_max_distance_relative(fit.max_distance_relative);
+  pf->set_max_distance(fit.max_distance);
+  pf->set_max_tessellation_deviation(fit.max_tessellation_deviation);
+  pf->set_min_sj_after_fit(fit.min_sj_after_fit);
+  pf->set_inverted_after_fit(U32(fit.inverted_after_fit));
+  for (const MaterialVolumeError& v : fit.volumes) {
+    v1::MaterialVolumeError* pv = pf->add_volumes();
+    pv->set_material(v.material);
+    pv->set_name(v.name);
+    pv->set_exact_volume(v.exact_volume);
+    pv->set_mesh_volume(v.mesh_volume);
+    pv->set_relative_error(v.relative_error);
+    pv->set_exact_known(v.exact_known);
+  }
+  pf->set_seconds(fit.seconds);
   return out;
 }
 

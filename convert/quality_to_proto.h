@@ -17,7 +17,10 @@ v1::QualityReport QualityToProto(const QualityReport& quality, const std::string
                                  const std::vector<LostVolume>& lost,
                                  const RefinementFigures& refinement);
 
-// The same, from a whole pipeline result (with the improvement stage's figures).
-v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name);
+// The same, from a whole pipeline result (with the improvement and fitting stages' figures).
+// `input_warnings` (the conversion's, ModelFromProto) come first in QualityReport.warnings,
+// before the core's.
+v1::QualityReport QualityToProto(const MeshResult& result, const std::string& name,
+                                 const std::vector<std::string>& input_warnings = {});
 
 }  // namespace hexmesh::convert

@@ -1,8 +1,10 @@
 // ValidateModel: every rule of the request schema, with the field path and value named.
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "core/body_geometry.h"
+#include "core/exact_predicates.h"
 #include "core/format.h"
 #include "core/pipeline.h"
 
@@ -42,15 +44,28 @@ Status CheckBox(const std::string& field, const Box& b) {
 
 std::string Point(const Eigen::Vector2d& p) { return "(" + Num(p.x()) + ", " + Num(p.y()) + ")"; }
 
-// Do the closed axis-parallel segments [a0,a1] and [b0,b1] share a point?
+// Is p, known to be collinear with [a, b], within the segment (closed)?
+bool WithinSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= p.y() &&
+         p.y() <= std::max(a.y(), b.y());
+}
+
+int Orient(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  return detail::Orient2d(a.data(), b.data(), c.data());
+}
+
+// Do the closed straight segments [a0,a1] and [b0,b1] share a point? Exact (orientation
+// predicates), for any directions.
 bool SegmentsTouch(const Eigen::Vector2d& a0, const Eigen::Vector2d& a1, const Eigen::Vector2d& b0,
                    const Eigen::Vector2d& b1) {
-  const double ax0 = std::min(a0.x(), a1.x()), ax1 = std::max(a0.x(), a1.x());
-  const double ay0 = std::min(a0.y(), a1.y()), ay1 = std::max(a0.y(), a1.y());
-  const double bx0 = std::min(b0.x(), b1.x()), bx1 = std::max(b0.x(), b1.x());
-  const double by0 = std::min(b0.y(), b1.y()), by1 = std::max(b0.y(), b1.y());
-  return ax0 <= bx1 && bx0 <= ax1 && ay0 <= by1 && by0 <= ay1;
+  const int o1 = Orient(a0, a1, b0), o2 = Orient(a0, a1, b1);
+  const int o3 = Orient(b0, b1, a0), o4 = Orient(b0, b1, a1);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;  // a proper crossing
+  return (o1 == 0 && WithinSegment(a0, a1, b0)) || (o2 == 0 && WithinSegment(a0, a1, b1)) ||
+         (o3 == 0 && WithinSegment(b0, b1, a0)) || (o4 == 0 && WithinSegment(b0, b1, a1));
 }
+
+constexpr double kMaxBulge = 1e3;
 
 Status CheckPrism(const std::string& field, const Prism& p) {
   if (auto s = CheckFinite(field + ".low", p.low); !s) return s;
@@ -59,31 +74,44 @@ Status CheckPrism(const std::string& field, const Prism& p) {
     return InvalidArgument(field + ": low (" + Num(p.low) + ") must be < high (" + Num(p.high) + ")");
   const auto& o = p.outline;
   const std::size_t n = o.size();
-  if (n < 4)
-    return InvalidArgument(field + ".outline has " + std::to_string(n) +
-                           " points; a closed rectilinear outline needs at least 4");
+  if (!p.bulge.empty() && p.bulge.size() != n)
+    return InvalidArgument(field + ": " + std::to_string(p.bulge.size()) + " bulge values for " +
+                           std::to_string(n) + " outline points (give one per point, or none)");
+  auto bulge = [&p](std::size_t i) { return i < p.bulge.size() ? p.bulge[i] : 0.0; };
   for (std::size_t i = 0; i < n; ++i) {
     const std::string f = field + ".outline[" + std::to_string(i) + "]";
     if (auto s = CheckFinite(f + ".u", o[i].x()); !s) return s;
     if (auto s = CheckFinite(f + ".v", o[i].y()); !s) return s;
+    if (auto s = CheckFinite(f + ".bulge", bulge(i)); !s) return s;
+    if (std::abs(bulge(i)) > kMaxBulge)
+      return InvalidArgument(f + ".bulge: " + Num(bulge(i)) + " is out of range; |bulge| <= " + Num(kMaxBulge) +
+                             " (tan of a quarter of the arc's angle: 1 is a half circle)");
   }
+  // Two points close an outline only with an arc: a circle or lens (two arcs on opposite
+  // sides of the chord), a half disc (an arc and the chord) or a crescent (two arcs of
+  // different curvature on one side). Straight, or the same arc there and back, is flat.
+  const bool two_arcs = n == 2 && bulge(0) + bulge(1) != 0.0;
+  if (n < 3 && !two_arcs)
+    return InvalidArgument(field + ".outline has " + std::to_string(n) +
+                           " points; a closed outline needs at least 3 (4 when rectilinear), or 2 joined by "
+                           "an arc (e.g. a circle: bulge 1 on both)");
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d& a = o[i];
     const Eigen::Vector2d& b = o[(i + 1) % n];
-    const std::string f = field + ".outline[" + std::to_string(i) + "]";
-    if (a == b) return InvalidArgument(f + ": repeats the next point " + Point(a));
-    if (a.x() != b.x() && a.y() != b.y())
-      return InvalidArgument(f + ": the edge " + Point(a) + " -> " + Point(b) +
-                             " is slanted; outlines must be rectilinear (axis-parallel edges) until "
-                             "slanted edges and arcs are supported");
+    if (a == b)
+      return InvalidArgument(field + ".outline[" + std::to_string(i) + "]: repeats the next point " + Point(a));
   }
-  // Simple polygon: non-adjacent edges must not touch; adjacent edges must not fold back.
+  if (two_arcs) return {};
+  // Simple polygon (arcs: their chords): non-adjacent edges must not touch; adjacent edges
+  // must not fold back. Exact orientation tests, so slanted edges are judged as exactly as
+  // axis-parallel ones.
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d& a0 = o[i];
     const Eigen::Vector2d& a1 = o[(i + 1) % n];
     const Eigen::Vector2d& a2 = o[(i + 2) % n];
-    const Eigen::Vector2d d0 = a1 - a0, d1 = a2 - a1;
-    if (d0.x() * d1.y() - d0.y() * d1.x() == 0 && d0.dot(d1) < 0)
+    // Two straight edges, collinear, the middle point not between the others: the next edge
+    // runs back over this one. (An arc and a straight edge along its chord meet at an angle.)
+    if (bulge(i) == 0.0 && bulge((i + 1) % n) == 0.0 && Orient(a0, a1, a2) == 0 && !WithinSegment(a0, a2, a1))
       return InvalidArgument(field + ".outline[" + std::to_string((i + 1) % n) +
                              "]: the outline folds back on itself at " + Point(a1) +
                              " (self-intersecting)");
@@ -94,8 +122,46 @@ Status CheckPrism(const std::string& field, const Prism& p) {
       if (SegmentsTouch(a0, a1, b0, b1))
         return InvalidArgument(field + ".outline is self-intersecting: edge " + std::to_string(i) +
                                " " + Point(a0) + " -> " + Point(a1) + " meets edge " +
-                               std::to_string(j) + " " + Point(b0) + " -> " + Point(b1));
+                               std::to_string(j) + " " + Point(b0) + " -> " + Point(b1) +
+                               (bulge(i) != 0.0 || bulge(j) != 0.0 ? " (arcs are checked by their chords)" : ""));
     }
+  }
+  return {};
+}
+
+Status CheckCylinder(const std::string& field, const Cylinder& c) {
+  for (int a = 0; a < 3; ++a) {
+    if (auto s = CheckFinite(field + ".base." + kAxisName[a], c.base[a]); !s) return s;
+    if (auto s = CheckFinite(field + ".axis." + kAxisName[a], c.axis[a]); !s) return s;
+  }
+  const double length = c.axis.norm();
+  if (!(length > 0) || !std::isfinite(length))
+    return InvalidArgument(field + ".axis must have a finite length > 0 (got (" + Num(c.axis.x()) + ", " +
+                           Num(c.axis.y()) + ", " + Num(c.axis.z()) + "), length " + Num(length) +
+                           "); it runs from the base centre to the top centre");
+  if (auto s = CheckPositive(field + ".radius", c.radius); !s) return s;
+  return {};
+}
+
+// The shape only (sizes, finite coordinates); closed, oriented, not self-intersecting is
+// CheckSurface's (PrepareSolids, in the pipeline).
+Status CheckSurfaceShape(const std::string& field, const SurfaceSolid& solid) {
+  const TriangleSurface& t = solid.surface;
+  const std::string named = solid.source.empty() ? field : field + " (" + solid.source + ")";
+  if (t.vertices.empty() || t.triangles.empty())
+    return InvalidArgument(named + " is empty: " + std::to_string(t.vertices.size() / 3) + " vertices, " +
+                           std::to_string(t.triangles.size() / 3) + " triangles; a closed surface is needed");
+  if (t.vertices.size() % 3 != 0)
+    return InvalidArgument(named + ": vertices has " + std::to_string(t.vertices.size()) +
+                           " numbers, not a multiple of 3 (x, y, z per vertex)");
+  if (t.triangles.size() % 3 != 0)
+    return InvalidArgument(named + ": triangles has " + std::to_string(t.triangles.size()) +
+                           " indices, not a multiple of 3 (3 per triangle)");
+  for (std::size_t i = 0; i < t.vertices.size(); ++i) {
+    if (!std::isfinite(t.vertices[i]))
+      return InvalidArgument(field + ".vertices[" + std::to_string(i) + "] (vertex " + std::to_string(i / 3) + ", " +
+                             kAxisName[i % 3] + ") must be a finite number (got " + Num(t.vertices[i]) + ")" +
+                             (solid.source.empty() ? "" : " in " + solid.source));
   }
   return {};
 }
@@ -129,8 +195,12 @@ Status ValidateModel(const Model& model) {
       return InvalidArgument(f + ".material must be >= 1 (got " + std::to_string(b.material) + ")");
     if (const Box* box = std::get_if<Box>(&b.shape)) {
       if (auto s = CheckBox(f + ".box", *box); !s) return s;
+    } else if (const Prism* prism = std::get_if<Prism>(&b.shape)) {
+      if (auto s = CheckPrism(f + ".prism", *prism); !s) return s;
+    } else if (const Cylinder* cylinder = std::get_if<Cylinder>(&b.shape)) {
+      if (auto s = CheckCylinder(f + ".cylinder", *cylinder); !s) return s;
     } else {
-      if (auto s = CheckPrism(f + ".prism", std::get<Prism>(b.shape)); !s) return s;
+      if (auto s = CheckSurfaceShape(f + ".surface", std::get<SurfaceSolid>(b.shape)); !s) return s;
     }
     const Box bb = BodyBounds(b);
     for (int a = 0; a < 3; ++a) {

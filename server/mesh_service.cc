@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "convert/grpc_status.h"
 #include "convert/model_from_proto.h"
@@ -128,7 +129,8 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
     SendProgress("validate", 0.0, "checking the request");
     auto chunk_bytes = stream::EffectiveChunkBytes(request_->chunk_bytes());
     if (!chunk_bytes) return Close(convert::ToGrpcStatus(chunk_bytes.error()));
-    auto model = convert::ModelFromProto(*request_);
+    std::vector<std::string> input_warnings;  // the CAD readers': into the quality report
+    auto model = convert::ModelFromProto(*request_, &input_warnings);
     if (!model) return Close(convert::ToGrpcStatus(model.error()));
     GenerateOptions options;
     options.max_elements_cap = service_->config().max_elements;
@@ -169,7 +171,7 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
         lock.unlock();
         return Close(broken ? CancelledStatus() : convert::ToGrpcStatus(result.error()));
       }
-      v1::QualityReport report = convert::QualityToProto(*result, model->name);
+      v1::QualityReport report = convert::QualityToProto(*result, model->name, input_warnings);
       result->mesh = HexMesh{};  // freed before the quality goes out, as the stream ends
       std::unique_lock<std::mutex> lock(mu_);
       if (broken_) {

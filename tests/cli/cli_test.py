@@ -7,7 +7,8 @@ Cases (see CASES below): mesh_<model> meshes a model to .msh (ASCII and --binary
 .inp and --stats-json and runs tests/tools/verify_mesh.py on all of them; bad_<what> feeds
 an invalid model and checks exit 65, a message naming the field/value on stderr and that no
 output (nor temporary) is left; budget_*, unwritable_* check exits 72 and 74; drm_* run
-`hexmesh recognize`, edit the DRM JSON and mesh with --drm.
+`hexmesh recognize`, edit the DRM JSON and mesh with --drm; file_path_resolution and
+bad_file_* check how file bodies (file.path) are read by the CLI and how bad CAD files fail.
 Prints "N passed, M failed" and exits non-zero when a check fails.
 """
 import argparse
@@ -182,9 +183,23 @@ BAD_INPUTS = {
         {"name": "bowtie", "material": 3,
          "prism": prism([(5, 20), (30, 20), (30, 30), (15, 30), (15, 5), (5, 5)])})),
         [r"bodies\[1\]\.prism\.outline", r"(?i)intersect|cross|simple"]),
-    "slanted_outline": (edited(lambda m: m["bodies"].append(
-        {"name": "wedge", "material": 3, "prism": prism([(5, 5), (30, 5), (30, 30), (10, 30)])})),
-        [r"bodies\[1\]\.prism\.outline", r"(?i)axis.parallel|rectilinear|slanted|diagonal"]),
+    # Slanted edges are valid since issue 4; a slanted outline that crosses itself is not.
+    "slanted_crossing": (edited(lambda m: m["bodies"].append(
+        {"name": "wedge", "material": 3, "prism": prism([(5, 5), (30, 30), (30, 5), (5, 30)])})),
+        [r"bodies\[1\]\.prism\.outline", r"(?i)self-intersecting", r"\(5, 5\) -> \(30, 30\)"]),
+    "cylinder_radius": (edited(lambda m: m["bodies"].append(
+        {"name": "rod", "material": 3, "cylinder": {"base": {"x": 20, "y": 20, "z": 5},
+                                                    "axis": {"z": 20}, "radius": -1}})),
+        [r"bodies\[1\]\.cylinder\.radius", r"-1"]),
+    "surface_index": (edited(lambda m: m["bodies"].append(
+        {"name": "tet", "material": 3, "surface": {"vertices": [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1],
+                                                   "triangles": [0, 2, 1, 0, 1, 3, 0, 3, 9, 1, 2, 3]}})),
+        [r"bodies\[1\]\.surface\.triangles\[8\]: vertex index 9 is out of range \(4 vertices\)"]),
+    "surface_nan": (edited(lambda m: m["bodies"].append(
+        {"name": "tet", "material": 3, "surface": {"vertices": [0, 0, 0, 1, 0, 0, 0, "NaN", 0, 0, 0, 1],
+                                                   "triangles": [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3]}})),
+        [r"bodies\[1\]\.surface\.vertices\[7\]", r"NaN"]),
+
     "material_zero": (edited(lambda m: m["bodies"][0].update(material=0)), [r"bodies\[0\]\.material", r"\b0\b"]),
     "unreadable_json": ('{"name": "truncated", "domain": {"box": ', [r"bad_unreadable_json\.json"]),
 }
@@ -215,6 +230,131 @@ def case_bad_missing_file(c):
     c.check(r.returncode == EX_DATAERR, f"exit {r.returncode}, expected {EX_DATAERR}")
     c.check("no_such_model.json" in r.stderr, f"stderr does not name the file: {r.stderr.strip()!r}")
     c.check(c.listing() == [], f"files left behind: {c.listing()}")
+
+
+# ----------------------------------------------------------------------------- CAD files
+
+TET_TRIANGLES = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+
+
+def tet_stl_binary(origin=(0, 0, 0), size=10.0):
+    import struct
+    corners = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    pts = [tuple(o + size * c for o, c in zip(origin, p)) for p in corners]
+    out = b"binary tet".ljust(80, b" ") + struct.pack("<I", len(TET_TRIANGLES))
+    for t in TET_TRIANGLES:
+        out += struct.pack("<3f", 0, 0, 0) + b"".join(struct.pack("<3f", *pts[i]) for i in t) + b"\0\0"
+    return out
+
+
+def tet_obj(origin=(0, 0, 0), size=10.0):
+    corners = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    lines = ["v %g %g %g" % tuple(o + size * c for o, c in zip(origin, p)) for p in corners]
+    lines += ["f %d %d %d" % tuple(i + 1 for i in t) for t in TET_TRIANGLES]
+    lines += ["l 1 2"]  # not a surface element: the reader warns about it
+    return ("\n".join(lines) + "\n").encode()
+
+
+def dxf(entities):
+    return ("0\nSECTION\n2\nHEADER\n9\n$INSUNITS\n70\n4\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n" + entities +
+            "0\nENDSEC\n0\nEOF\n").encode()
+
+
+def with_file_body(file_spec, name="part"):
+    return edited(lambda m: m["bodies"].append({"name": name, "material": 3, "file": file_spec}))
+
+
+def write_bytes(c, rel, data):
+    p = c.path(rel)
+    os.makedirs(os.path.dirname(p), exist_ok=True)
+    with open(p, "wb") as f:
+        f.write(data)
+    return p
+
+
+def run_in(c, cwd, args):
+    """Runs the CLI with `cwd` as the working directory (paths in args as given)."""
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
+        return c.run(args)
+    finally:
+        os.chdir(old)
+
+
+def case_file_path_resolution(c):
+    # file.path is read by the CLI relative to the model file's directory (not the working
+    # directory); absolute paths as they are. The OBJ lies outside the domain on purpose: the
+    # core's check names its x range, which shows that the file was found, read and parsed
+    # (and scaled), without depending on the meshing of curved bodies.
+    write_bytes(c, "models/parts/tet.obj", tet_obj(origin=(100, 10, 10)))
+    model = with_file_body({"format": "obj", "path": "parts/tet.obj", "scale": 2})
+    os.makedirs(c.path("models"), exist_ok=True)
+    path = c.write_json("models/m.json", model)
+    absolute = copy.deepcopy(model)
+    absolute["bodies"][1]["file"]["path"] = c.path("models/parts/tet.obj")
+    abs_path = c.write_json("abs.json", absolute)
+    os.makedirs(c.path("elsewhere"), exist_ok=True)
+    for cwd, model_arg in ((c.work, "models/m.json"), (c.path("elsewhere"), path), (c.path("models"), "m.json"),
+                           (c.path("elsewhere"), abs_path)):
+        for command in (["recognize", model_arg, "-o", c.path("out.drm.json")],
+                        ["mesh", model_arg, "-o", c.path("out.msh")]):
+            before = c.listing()
+            r = run_in(c, cwd, command)
+            what = f"{command[0]} {model_arg} in {os.path.relpath(cwd, c.work)}"
+            c.check(r.returncode == EX_DATAERR, f"{what}: exit {r.returncode}, expected {EX_DATAERR}")
+            c.check(re.search(r'bodies\[1\] \("part"\) lies wholly outside', r.stderr) is not None,
+                    f"{what}: stderr {r.stderr.strip()!r}")
+            c.check("x range [200, 220]" in r.stderr, f"{what}: the scaled OBJ's x range not named: {r.stderr.strip()!r}")
+            c.check("cannot read" not in r.stderr, f"{what}: the file was not found: {r.stderr.strip()!r}")
+            c.check(c.listing() == before, f"{what}: files left behind")
+            if command[0] == "recognize":
+                # The reader's warning (the OBJ's 'l' line) reaches the user, naming body and file.
+                c.check(re.search(r"hexmesh: warning: bodies\[1\] \(part\): OBJ file .*tet\.obj: .*\bl\b",
+                                  r.stderr) is not None, f"{what}: no reader warning: {r.stderr.strip()!r}")
+
+
+def bad_file_case(file_spec, files, patterns):
+    """A model whose file body (bodies[1], "part") is unreadable or invalid: exit 65, the
+    message matches every pattern, and nothing is written, for both mesh and recognize."""
+    def run(c):
+        for rel, data in files.items():
+            write_bytes(c, rel, data)
+        path = c.write_json("m.json", with_file_body(file_spec))
+        before = c.listing()
+        outs = [c.path("out.msh"), c.path("out.vtu")]
+        for command in (["mesh", path, *sum((["-o", o] for o in outs), []), "--stats-json", c.path("s.json")],
+                        ["recognize", path, "-o", c.path("out.drm.json")]):
+            r = c.run(command)
+            c.check(r.returncode == EX_DATAERR, f"{command[0]}: exit {r.returncode}, expected {EX_DATAERR}")
+            for p in patterns:
+                c.check(re.search(p, r.stderr) is not None, f"{command[0]}: stderr does not match {p!r}: "
+                                                             f"{r.stderr.strip()!r}")
+            c.check(c.listing() == before, f"{command[0]}: files left behind: "
+                                           f"{sorted(set(c.listing()) - set(before))}")
+    return run
+
+
+BAD_FILES = {
+    "format": ({"format": "step", "path": "coil.step"}, {"coil.step": b"ISO-10303-21;\n"},
+               [r"bodies\[1\]\.file\.format", r'"step"', r'"dxf", "stl" or "obj"']),
+    "missing": ({"format": "stl", "path": "parts/none.stl"}, {},
+                [r"m\.json: bodies\[1\] \(part\): file\.path \"parts/none\.stl\": cannot read '[^']*/parts/none\.stl'",
+                 r"(?i)no such file"]),
+    "empty": ({"format": "stl", "path": "empty.stl"}, {"empty.stl": b""},
+              [r"bodies\[1\] \(part\): file\.path \"empty\.stl\"", r"is empty \(0 bytes\)"]),
+    "truncated_stl": ({"format": "stl", "path": "cut.stl"}, {"cut.stl": tet_stl_binary()[:150]},
+                      [r"bodies\[1\] \(part\): STL file cut\.stl: truncated or corrupt binary STL", r"150 bytes"]),
+    "dxf_no_entities": ({"format": "dxf", "path": "lines.dxf"},
+                        {"lines.dxf": dxf("0\nLINE\n8\nA\n10\n0\n20\n0\n11\n1\n21\n1\n0\nTEXT\n8\nA\n1\nx\n")},
+                        [r"bodies\[1\] \(part\): DXF file lines\.dxf: no supported entity", r"LINE x1", r"TEXT x1"]),
+    "dxf_layer": ({"format": "dxf", "path": "two.dxf", "layer": "COILS"},
+                  {"two.dxf": dxf("0\n3DFACE\n8\nCOIL\n10\n0\n20\n0\n30\n0\n11\n1\n21\n0\n31\n0\n12\n0\n22\n1\n32\n0\n"
+                                  "13\n0\n23\n1\n33\n0\n")},
+                  [r"layer 'COILS'", r'the layers with supported entities are "COIL" \(1 entity\)']),
+    "garbage_obj": ({"format": "obj", "path": "bad.obj"}, {"bad.obj": b"v 0 0 x\n"},
+                    [r"bodies\[1\] \(part\): OBJ file bad\.obj: line 1"]),
+}
 
 
 # ----------------------------------------------------------------------------- budget, output
@@ -384,7 +524,10 @@ CASES = {
     "budget_ecore_small": case_budget_ecore_small,
     "unwritable_dir": case_unwritable_dir,
     "drm_roundtrip": case_drm_roundtrip,
+    "file_path_resolution": case_file_path_resolution,
 }
+for _k, (_spec, _files, _patterns) in BAD_FILES.items():
+    CASES["bad_file_" + _k] = bad_file_case(_spec, _files, _patterns)
 for _k in BAD_INPUTS:
     CASES["bad_" + _k] = bad_input_case(_k)
 for _k in ("plane_count", "division_zero", "planes_out_of_order", "bounds_moved", "unknown_material"):
