@@ -282,6 +282,25 @@ void PrintWarnings(const std::vector<std::string>& warnings, const CommonOptions
   for (const std::string& w : warnings) std::cerr << "hexmesh: warning: " << w << std::endl;
 }
 
+// `hexmesh mesh` lists the readers' warnings in its report; a run that ends before the report
+// (an error) prints them on stderr instead, as they may explain it.
+class WarningsUnlessReported {
+ public:
+  WarningsUnlessReported(const std::vector<std::string>& warnings, const CommonOptions& common)
+      : warnings_(warnings), common_(common) {}
+  ~WarningsUnlessReported() {
+    if (!reported_) PrintWarnings(warnings_, common_);
+  }
+  WarningsUnlessReported(const WarningsUnlessReported&) = delete;
+  WarningsUnlessReported& operator=(const WarningsUnlessReported&) = delete;
+  void Reported() { reported_ = true; }
+
+ private:
+  const std::vector<std::string>& warnings_;
+  const CommonOptions& common_;
+  bool reported_ = false;
+};
+
 // Output paths: a failed check of one of them (before any work) exits 74.
 int CheckOutputs(const std::vector<std::string>& paths) {
   for (const std::string& path : paths) {
@@ -317,6 +336,7 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
   int exit_code = kExitOk;
   auto loaded = LoadModel(command.model_path, &exit_code);
   if (!loaded) return exit_code;
+  WarningsUnlessReported input_warnings(loaded->warnings, common);
 
   GenerateOptions options;
   if (!command.drm_path.empty()) {
@@ -435,6 +455,7 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
     written.push_back(command.stats_json);
   }
 
+  input_warnings.Reported();  // in the report's warnings (locally QualityToProto, remotely the server)
   PrintQualityTable(std::cout, report, written,
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - mesh_start).count());
   std::cout.flush();

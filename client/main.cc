@@ -38,8 +38,9 @@ void InstallSignalHandlers() {
 int main(int argc, char** argv) {
   using namespace hexmesh::cli;
 
-  CLI::App app{"hexmesh: all-hexahedral finite-element meshes from box and prism models\n"
-               "(shape recognition -> divided rectangular model -> 27-tree with conforming templates)",
+  CLI::App app{"hexmesh: all-hexahedral finite-element meshes from box, prism, cylinder, surface and\n"
+               "CAD-file (DXF, STL, OBJ) models (shape recognition -> divided rectangular model ->\n"
+               "27-tree with conforming templates -> boundary fitting of curved bodies)",
                "hexmesh"};
   app.footer(std::string("\n") + kExitCodesHelp);
   app.require_subcommand(1);

@@ -67,6 +67,18 @@ bool SegmentsTouch(const Eigen::Vector2d& a0, const Eigen::Vector2d& a1, const E
 
 constexpr double kMaxBulge = 1e3;
 
+// Bodies meshed as solids (arcs, slanted edges, cylinders, surfaces) are tessellated and tested
+// with exact predicates, which stay exact for coordinates up to this magnitude (the default
+// bound of CheckSurface, SurfaceCheckOptions::max_abs_coordinate).
+constexpr double kMaxSolidCoordinate = 1e9;
+
+Status CheckSolidMagnitude(const std::string& field, double v) {
+  if (std::abs(v) > kMaxSolidCoordinate)
+    return InvalidArgument(field + ": " + Num(v) + " is too large for a curved or slanted body (|value| <= " +
+                           Num(kMaxSolidCoordinate) + "; scale the model down)");
+  return {};
+}
+
 Status CheckPrism(const std::string& field, const Prism& p) {
   if (auto s = CheckFinite(field + ".low", p.low); !s) return s;
   if (auto s = CheckFinite(field + ".high", p.high); !s) return s;
@@ -86,6 +98,21 @@ Status CheckPrism(const std::string& field, const Prism& p) {
     if (std::abs(bulge(i)) > kMaxBulge)
       return InvalidArgument(f + ".bulge: " + Num(bulge(i)) + " is out of range; |bulge| <= " + Num(kMaxBulge) +
                              " (tan of a quarter of the arc's angle: 1 is a half circle)");
+  }
+  bool rectilinear = true;
+  for (std::size_t i = 0; i < n && rectilinear; ++i) {
+    const Eigen::Vector2d& a = o[i];
+    const Eigen::Vector2d& b = o[(i + 1) % n];
+    rectilinear = bulge(i) == 0.0 && (a.x() == b.x() || a.y() == b.y());
+  }
+  if (!rectilinear) {
+    if (auto s = CheckSolidMagnitude(field + ".low", p.low); !s) return s;
+    if (auto s = CheckSolidMagnitude(field + ".high", p.high); !s) return s;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string f = field + ".outline[" + std::to_string(i) + "]";
+      if (auto s = CheckSolidMagnitude(f + ".u", o[i].x()); !s) return s;
+      if (auto s = CheckSolidMagnitude(f + ".v", o[i].y()); !s) return s;
+    }
   }
   // Two points close an outline only with an arc: a circle or lens (two arcs on opposite
   // sides of the chord), a half disc (an arc and the chord) or a crescent (two arcs of
@@ -134,6 +161,12 @@ Status CheckCylinder(const std::string& field, const Cylinder& c) {
     if (auto s = CheckFinite(field + ".base." + kAxisName[a], c.base[a]); !s) return s;
     if (auto s = CheckFinite(field + ".axis." + kAxisName[a], c.axis[a]); !s) return s;
   }
+  for (int a = 0; a < 3; ++a) {
+    if (auto s = CheckSolidMagnitude(field + ".base." + kAxisName[a], c.base[a]); !s) return s;
+    if (auto s = CheckSolidMagnitude(field + ".axis." + kAxisName[a], c.axis[a]); !s) return s;
+  }
+  if (!std::isnan(c.radius))
+    if (auto s = CheckSolidMagnitude(field + ".radius", c.radius); !s) return s;
   const double length = c.axis.norm();
   if (!(length > 0) || !std::isfinite(length))
     return InvalidArgument(field + ".axis must have a finite length > 0 (got (" + Num(c.axis.x()) + ", " +
@@ -158,10 +191,12 @@ Status CheckSurfaceShape(const std::string& field, const SurfaceSolid& solid) {
     return InvalidArgument(named + ": triangles has " + std::to_string(t.triangles.size()) +
                            " indices, not a multiple of 3 (3 per triangle)");
   for (std::size_t i = 0; i < t.vertices.size(); ++i) {
+    const std::string f = field + ".vertices[" + std::to_string(i) + "] (vertex " + std::to_string(i / 3) + ", " +
+                          kAxisName[i % 3] + ")";
+    const std::string in = solid.source.empty() ? "" : " in " + solid.source;
     if (!std::isfinite(t.vertices[i]))
-      return InvalidArgument(field + ".vertices[" + std::to_string(i) + "] (vertex " + std::to_string(i / 3) + ", " +
-                             kAxisName[i % 3] + ") must be a finite number (got " + Num(t.vertices[i]) + ")" +
-                             (solid.source.empty() ? "" : " in " + solid.source));
+      return InvalidArgument(f + " must be a finite number (got " + Num(t.vertices[i]) + ")" + in);
+    if (auto s = CheckSolidMagnitude(f, t.vertices[i]); !s) return InvalidArgument(s.error().message + in);
   }
   return {};
 }

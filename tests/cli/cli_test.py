@@ -308,10 +308,10 @@ def case_file_path_resolution(c):
             c.check("x range [200, 220]" in r.stderr, f"{what}: the scaled OBJ's x range not named: {r.stderr.strip()!r}")
             c.check("cannot read" not in r.stderr, f"{what}: the file was not found: {r.stderr.strip()!r}")
             c.check(c.listing() == before, f"{what}: files left behind")
-            if command[0] == "recognize":
-                # The reader's warning (the OBJ's 'l' line) reaches the user, naming body and file.
-                c.check(re.search(r"hexmesh: warning: bodies\[1\] \(part\): OBJ file .*tet\.obj: .*\bl\b",
-                                  r.stderr) is not None, f"{what}: no reader warning: {r.stderr.strip()!r}")
+            # The reader's warning (the OBJ's 'l' line) reaches the user, naming body and file:
+            # `recognize` prints it, and `mesh` too when it stops before its report.
+            c.check(re.search(r"hexmesh: warning: bodies\[1\] \(part\): OBJ file .*tet\.obj: .*\bl\b",
+                              r.stderr) is not None, f"{what}: no reader warning: {r.stderr.strip()!r}")
 
 
 def bad_file_case(file_spec, files, patterns):

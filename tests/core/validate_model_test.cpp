@@ -86,6 +86,19 @@ std::vector<BadCase> BadCases() {
        // Along x from 126 (the domain ends at 120): the radius adds nothing along its axis.
        [](Model& m) { m.bodies[1].shape = Cylinder{{126, 0, 0}, {10, 0, 0}, 5}; },
        {"bodies[1]", "coil", "wholly outside", "x range [126, 136]"}},
+      {"huge cylinder", [](Model& m) { m.bodies[1].shape = Cylinder{{0, 0, 0}, {0, 0, 10}, 1e12}; },
+       {"bodies[1].cylinder.radius", "1e+12", "too large"}},
+      {"huge slanted prism", [](Model& m) { CoilOf(m).outline = {{0, 0}, {30, 0}, {-2e9, 25}}; },
+       {"bodies[1].prism.outline[2].u", "-2e+09", "too large"}},
+      {"huge surface vertex",
+       [](Model& m) {
+         SurfaceSolid s;
+         s.surface.vertices = {0, 0, 0, 1, 0, 0, 0, 5e10, 0};
+         s.surface.triangles = {0, 1, 2};
+         s.source = "STL file big.stl";
+         m.bodies[1].shape = s;
+       },
+       {"bodies[1].surface.vertices[7] (vertex 2, y)", "5e+10", "too large", "in STL file big.stl"}},
       {"empty surface", [](Model& m) { m.bodies[1].shape = SurfaceSolid{}; }, {"bodies[1].surface", "is empty"}},
       {"surface vertices not triples",
        [](Model& m) {
@@ -125,6 +138,15 @@ std::vector<BadCase> BadCases() {
 
 TEST(ValidateModel, AcceptsTheECoreExample) {
   EXPECT_TRUE(ValidateModel(testing::ECoreModel(true)).ok());
+}
+
+// The magnitude bound is for bodies meshed as solids only: rectilinear ones keep any range.
+TEST(ValidateModel, HugeRectilinearBodiesStayValid) {
+  Model m = testing::ECoreModel(true);
+  m.domain.box = {{-1e12, -1e12, -1e12}, {1e12, 1e12, 1e12}};
+  CoilOf(m).outline = {{-2e11, -36}, {25, -36}, {25, 36}, {-2e11, 36}};
+  const Status s = ValidateModel(m);
+  EXPECT_TRUE(s.ok()) << s.error().message;
 }
 
 // Slanted edges and arcs are valid input since issue 4 (meshed as solids by the pipeline).
