@@ -10,6 +10,7 @@ add_library(hexmesh_core
   quality.cpp
   recognize_shapes.cpp
   result.cpp
+  solid_index.cpp
   tessellate.cpp
   transition_templates.cpp
   triangulate_polygon.cpp

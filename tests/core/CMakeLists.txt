@@ -7,6 +7,7 @@ add_executable(hexmesh_core_tests
   plan_refinement_test.cpp
   quality_test.cpp
   recognize_shapes_test.cpp
+  solid_index_test.cpp
   tessellate_test.cpp
   transition_templates_test.cpp
   validate_model_test.cpp

@@ -1,0 +1,85 @@
+// SolidIndex: the queries boundary fitting asks of a checked closed triangle surface (a solid):
+// an exact inside test, closest points (free, within an axis plane, on an axis line), and the
+// surface's axis-aligned planar faces. Built once per solid; every const method is safe to
+// call from several threads at once.
+//
+// Precondition of Build: `surface` passed CheckSurface (core/check_surface.h): closed,
+// manifold, outward, no self-intersection, |coordinates| <= 1e9.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/model.h"
+#include "core/triangle_surface.h"
+
+namespace hexmesh {
+
+// A plane x[axis] = coordinate that carries planar faces of the surface.
+struct AxisFacePlane {
+  int axis = 0;
+  double coordinate = 0.0;
+  // True when every triangle of the face group has all three vertices exactly on the plane;
+  // false for near-axis faces (normal within the tolerance) whose coordinate is the
+  // area-weighted mean of their vertices.
+  bool exact = true;
+  double area = 0.0;  // total area of the triangles in the group
+};
+
+struct SurfacePoint {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   // on the surface
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit outward normal of `triangle`
+  double distance = 0.0;                             // |point - query|
+  std::uint32_t triangle = 0;                        // index into surface().triangles / 3
+};
+
+class SolidIndex {
+ public:
+  // Takes the surface; builds the acceleration grids. O(triangles).
+  explicit SolidIndex(TriangleSurface surface);
+  ~SolidIndex();
+  SolidIndex(const SolidIndex&) = delete;
+  SolidIndex& operator=(const SolidIndex&) = delete;
+
+  const TriangleSurface& surface() const;
+  const Box& bounds() const;  // axis-aligned bounds of the vertices
+  double volume() const;      // enclosed volume (divergence theorem), > 0
+  double area() const;
+
+  // Whether p is inside the solid. Exact: parity of the crossings of a ray from p along +z,
+  // decided with the exact predicates of core/exact_predicates.h and a symbolic perturbation
+  // (simulation of simplicity: p is moved by (eps, eps^2, eps^3) with eps -> 0), so rays
+  // through edges, vertices or along vertical faces are counted consistently and no
+  // tolerance is involved. A point exactly on the surface gets the answer of its perturbed
+  // copy (deterministic). Cost: the triangles whose xy-bounds contain p (a 2D grid).
+  bool Contains(const Eigen::Vector3d& p) const;
+
+  // Closest point of the surface to p.
+  SurfacePoint Closest(const Eigen::Vector3d& p) const;
+
+  // Closest point to p of the surface's cut with the plane x[axis] = c (the polyline
+  // triangle ∩ plane over the triangles not lying in the plane; for a planar face of the
+  // surface on that plane this is the face's rim). nullopt when the plane misses the surface.
+  std::optional<SurfacePoint> ClosestInPlane(const Eigen::Vector3d& p, int axis, double c) const;
+
+  // Closest point to p among the points where the line {x[axis0] = c0, x[axis1] = c1}
+  // (axis0 != axis1) meets the surface (edges lying on the line count with their nearest
+  // point). nullopt when the line misses the surface.
+  std::optional<SurfacePoint> ClosestOnLine(const Eigen::Vector3d& p, int axis0, double c0, int axis1,
+                                            double c1) const;
+
+  // Planar faces of the surface whose normal is within `tolerance_deg` of a coordinate axis,
+  // grouped by plane (triangles of one group lie within 1e-9 of the bounds' diagonal of one
+  // plane), with area >= min_area_fraction of the whole surface. Sorted by axis, then
+  // coordinate. Exact planes are the ones shape recognition keeps exactly.
+  std::vector<AxisFacePlane> AxisFacePlanes(double tolerance_deg = 0.5, double min_area_fraction = 1e-4) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hexmesh
