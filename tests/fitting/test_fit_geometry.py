@@ -71,6 +71,59 @@ class Arcs(unittest.TestCase):
         np.testing.assert_allclose(s, [-100, 10, -10, 6, r96 - 50, 3],
                                    atol=1e-9)
 
+    def test_inside_on_chords_and_joints(self):
+        o = racetrack(94, 0, 294, 200, 50)
+        pts = [(q["u"], q["v"]) for q in o]
+        bul = [q.get("bulge", 0.0) for q in o]
+        # (269, 25) is the midpoint of the chord of the arc (244, 0)-(294, 50): inside the
+        # true outline; v = 50 and v = 150 are the arcs' ends (joints with the straight sides)
+        uv = np.array([[269, 25], [200, 50], [293, 50], [295, 50], [200, 150], [96, 150], [93, 150], [144, 0.5]])
+        s = vm.outline_signed_distance(uv, pts, bul)
+        np.testing.assert_array_equal(s < 0, [True, True, True, False, True, True, False, True])
+        self.assertAlmostEqual(s[0], -(50 - math.hypot(25, 25)), places=9)
+        # a circle of two half-circle arcs (bulge 1), either orientation; points at its top,
+        # bottom and beside the centre
+        for sign in (1, -1):
+            circle = [(10, 0), (-10, 0)] if sign > 0 else [(-10, 0), (10, 0)]
+            q = np.array([[0, 9.5], [0, -9.5], [0, 10.5], [0, -10.5], [9.9, 0], [0, 0], [-10.1, 0]])
+            s = vm.outline_signed_distance(q, circle, [sign * 1.0, sign * 1.0])
+            np.testing.assert_allclose(s, [-0.5, -0.5, 0.5, 0.5, -0.1, -10, 0.1], atol=1e-9)
+
+    def test_against_a_fine_polygon(self):
+        # a concave outline with arcs both ways (bulges of both signs, one over a half
+        # circle): inside test and distance against the arcs tessellated into 2000 chords
+        outline = [(0, 0), (40, 0), (40, 30), (20, 30), (0, 30)]
+        bulges = [0.0, -0.6, 1.3, 0.0, 0.4]
+        fine = []
+        for i, p0 in enumerate(outline):
+            p1 = outline[(i + 1) % len(outline)]
+            if bulges[i] == 0:
+                fine.append(p0)
+                continue
+            c, r, a0, th = vm.bulge_arc(p0, p1, bulges[i])
+            for t in np.linspace(0, 1, 2000, endpoint=False):
+                fine.append((c[0] + r * math.cos(a0 + t * th), c[1] + r * math.sin(a0 + t * th)))
+        fine = np.array(fine)
+        rng = np.random.default_rng(3)
+        uv = rng.uniform([-25, -25], [65, 55], size=(4000, 2))
+        s = vm.outline_signed_distance(uv, outline, bulges)
+        # even-odd against the fine polygon, point by point
+        crossings = np.zeros(len(uv), dtype=bool)
+        for i in range(len(fine)):
+            (u1, v1), (u2, v2) = fine[i], fine[(i + 1) % len(fine)]
+            if v1 == v2:
+                continue
+            cr = (v1 > uv[:, 1]) != (v2 > uv[:, 1])
+            crossings ^= cr & (uv[:, 0] < u1 + (u2 - u1) * (uv[:, 1] - v1) / (v2 - v1))
+        seg = np.min(np.stack([vm._segment_distance(uv, fine[i], fine[(i + 1) % len(fine)])
+                               for i in range(len(fine))]), axis=0)
+        far = seg > 0.05  # the chords are within ~0.002 of the arcs
+        np.testing.assert_array_equal((s < 0)[far], crossings[far])
+        np.testing.assert_allclose(np.abs(s), seg, atol=0.01)
+        area_fine = 0.5 * abs(np.sum(fine[:, 0] * np.roll(fine[:, 1], -1) - np.roll(fine[:, 0], -1) * fine[:, 1]))
+        self.assertAlmostEqual(vm.outline_area(outline, bulges), area_fine, delta=0.02)
+        self.assertAlmostEqual(vm.outline_area([(10, 0), (-10, 0)], [1.0, 1.0]), math.pi * 100, places=9)
+
     def test_prism_boundary_distance(self):
         s = coil_surface()
         P = np.array([[194, 10, 99],     # inside, 10 from the y = 0 wall

@@ -1044,22 +1044,29 @@ def _segment_distance(P, a, b):
 
 
 def outline_signed_distance(uv, outline, bulges):
-    """Signed distance of every (u, v) row from an outline with arcs: < 0 inside."""
+    """Signed distance of every (u, v) row from an outline with arcs: < 0 inside. Inside is
+    even-odd along +u rays against the true edges (arcs split where v turns, so that every
+    piece is v-monotone and the half-open crossing rule holds at every joint)."""
     n = len(outline)
     dist = np.full(len(uv), np.inf)
     inside = np.zeros(len(uv), dtype=bool)
     pu, pv = uv[:, 0], uv[:, 1]
+
+    def cross_straight(a, b):
+        nonlocal inside
+        (u1, v1), (u2, v2) = a, b
+        if v1 == v2:
+            return
+        crosses = (v1 > pv) != (v2 > pv)
+        u_at = u1 + (u2 - u1) * (pv - v1) / (v2 - v1)
+        inside ^= crosses & (pu < u_at)
+
     for i in range(n):
         p0, p1 = np.asarray(outline[i], float), np.asarray(outline[(i + 1) % n], float)
-        # even-odd over the chord polygon ...
-        (u1, v1), (u2, v2) = p0, p1
-        if v1 != v2:
-            crosses = (v1 > pv) != (v2 > pv)
-            u_at = u1 + (u2 - u1) * (pv - v1) / (v2 - v1)
-            inside ^= crosses & (pu < u_at)
         b = bulges[i]
         if b == 0.0:
             dist = np.minimum(dist, _segment_distance(uv, p0, p1))
+            cross_straight(p0, p1)
             continue
         centre, r, start, theta = bulge_arc(p0, p1, b)
         rel = uv - centre
@@ -1071,11 +1078,34 @@ def outline_signed_distance(uv, outline, bulges):
         d_arc = np.where(on_span, np.abs(rad - r),
                          np.minimum(np.linalg.norm(uv - p0, axis=1), np.linalg.norm(uv - p1, axis=1)))
         dist = np.minimum(dist, d_arc)
-        # ... toggled in the circular segment between the chord and the arc
-        chord = p1 - p0
-        side = chord[0] * (pv - p0[1]) - chord[1] * (pu - p0[0])  # > 0: left of the chord
-        arc_side = side < 0 if theta > 0 else side > 0           # a ccw arc bulges right
-        inside ^= (rad < r) & arc_side
+        # v-monotone pieces: split at the circle's top and bottom (angles pi/2 + k pi)
+        sgn = 1.0 if theta > 0 else -1.0
+        cuts = [0.0]
+        k0 = math.ceil((sgn * start - math.pi / 2) / math.pi - 1e-15)
+        while True:
+            phi = (math.pi / 2 + k0 * math.pi) * sgn  # an extremum, as an absolute angle
+            t = (phi - start) * sgn                   # how far along the arc
+            if t >= abs(theta):
+                break
+            if t > 1e-12:
+                cuts.append(t)
+            k0 += 1
+        cuts.append(abs(theta))
+        pts = [p0]
+        for t in cuts[1:-1]:
+            a = start + sgn * t
+            pts.append(np.array([centre[0] + r * math.cos(a), centre[1] + r * math.sin(a)]))
+            pts[-1][1] = centre[1] + (r if math.sin(a) > 0 else -r)  # exactly the top / bottom
+        pts.append(p1)
+        for j in range(len(pts) - 1):
+            a, bb = pts[j], pts[j + 1]
+            if a[1] == bb[1]:
+                continue
+            mid = start + sgn * 0.5 * (cuts[j] + cuts[j + 1])
+            side = 1.0 if math.cos(mid) > 0 else -1.0
+            crosses = (a[1] > pv) != (bb[1] > pv)
+            u_at = centre[0] + side * np.sqrt(np.maximum(r * r - (pv - centre[1]) ** 2, 0.0))
+            inside ^= crosses & (pu < u_at)
     return np.where(inside, -dist, dist)
 
 
