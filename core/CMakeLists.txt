@@ -4,12 +4,15 @@ add_library(hexmesh_core
   bubbles.cpp
   build_mesh.cpp
   check_surface.cpp
+  exact_volumes.cpp
+  fit_boundaries.cpp
   generate_mesh.cpp
   improve_quality.cpp
   plan_refinement.cpp
   quality.cpp
   recognize_shapes.cpp
   result.cpp
+  solids.cpp
   solid_index.cpp
   tessellate.cpp
   transition_templates.cpp

@@ -4,6 +4,7 @@
 #include <exception>
 #include <thread>
 
+#include "core/exact_volumes.h"
 #include "core/pipeline.h"
 
 namespace hexmesh {
@@ -81,6 +82,15 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   auto mesh = BuildMesh(model, planned.value(), ctx);
   if (!mesh) return mesh.error();
   clock.Lap("build");
+  auto fitted = FitBoundaries(mesh.value(), model, recognition.solids, options.fit, ctx);
+  if (!fitted) return fitted.error();
+  if (fitted->solids > 0) {
+    clock.Lap("fit");
+    ctx.note(LogLevel::kInfo, "fit: " + std::to_string(fitted->solids) + " solids, " +
+                                  std::to_string(fitted->interface_nodes) + " interface nodes projected, " +
+                                  std::to_string(fitted->padding_hexes) + " padding hexes, min scaled Jacobian " +
+                                  Fixed(fitted->min_sj_after_fit));
+  }
   auto improved = ImproveQuality(mesh.value(), options.improve, ctx);
   if (!improved) return improved.error();
   clock.Lap("improve");
@@ -105,6 +115,26 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   out.mesh = std::move(mesh.value());
   out.quality.stage_seconds = std::move(seconds);
   out.improve = improved.value();
+  out.fit = std::move(fitted.value());
+  if (out.fit.solids > 0) {
+    for (const ExactVolume& ev : ExactMaterialVolumes(model, out.recognition.solids)) {
+      MaterialVolumeError e;
+      e.material = ev.material;
+      e.exact_volume = ev.volume;
+      e.exact_known = ev.known;
+      for (const MaterialStats& m : out.quality.materials)
+        if (m.material == ev.material) {
+          e.name = m.name;
+          e.mesh_volume = m.volume;
+        }
+      e.relative_error = ev.known && ev.volume > 0 ? (e.mesh_volume - ev.volume) / ev.volume : 0.0;
+      out.fit.volumes.push_back(e);
+    }
+    if (out.quality.scaled_jacobian.below_0 > 0)
+      out.quality.warnings.push_back(std::to_string(out.quality.scaled_jacobian.below_0) +
+                                     " hexes are inverted after fitting the curved bodies; finer bubbles along "
+                                     "their surfaces help");
+  }
   if (out.improve.hexes_below_target_after > 0)
     out.quality.warnings.push_back(
         std::to_string(out.improve.hexes_below_target_after) + " hexes stay below the scaled-Jacobian target " +

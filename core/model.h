@@ -8,6 +8,8 @@
 #include <variant>
 #include <vector>
 
+#include "core/triangle_surface.h"
+
 namespace hexmesh {
 
 enum class Axis { kX = 0, kY = 1, kZ = 2 };
@@ -19,19 +21,39 @@ struct Box {
 };
 
 // A closed outline in the plane normal to `axis`, extruded from `low` to `high` along it.
-// (u, v) is (x, y) for Z, (y, z) for X, (z, x) for Y. Outline edges must be axis-parallel
-// (rectilinear; concave allowed), the outline simple (not self-intersecting), either orientation.
+// (u, v) is (x, y) for Z, (y, z) for X, (z, x) for Y. The outline must be simple (not
+// self-intersecting), either orientation, concave allowed. bulge[i] (empty = all 0) curves the
+// edge from point i to point i + 1 into a circular arc, DXF-style: bulge = tan(theta / 4),
+// theta the included angle, positive counter-clockwise in (u, v); |bulge| <= 1e3.
+// A prism whose edges are all axis-parallel and straight is rectilinear (IsRectilinear): it is
+// meshed exactly on the DRM planes. Any other (arcs, slanted edges) is meshed as a solid:
+// tessellated (core/tessellate.h) and fitted (core/fit_boundaries.h).
 struct Prism {
   Axis axis = Axis::kZ;
   double low = 0.0;
   double high = 0.0;
   std::vector<Eigen::Vector2d> outline;
+  std::vector<double> bulge;  // empty, or one per outline point
+};
+
+// A circular cylinder in any orientation: base centre, axis (direction and length), radius.
+struct Cylinder {
+  Eigen::Vector3d base = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // |axis| = the length, > 0
+  double radius = 0.0;                              // > 0
+};
+
+// A solid bounded by a closed triangle surface (inline, or read from an STL/OBJ/DXF file by
+// the conversion layer). Checked and repaired by the pipeline (CheckSurface) before use.
+struct SurfaceSolid {
+  TriangleSurface surface;
+  std::string source;  // what it came from, for messages ("STL coil.stl", "inline surface")
 };
 
 struct Body {
   std::string name;
   int material = 0;  // >= 1
-  std::variant<Box, Prism> shape;
+  std::variant<Box, Prism, Cylinder, SurfaceSolid> shape;
 };
 
 struct Domain {

@@ -16,12 +16,14 @@
 #include <vector>
 
 #include "core/divided_model.h"
+#include "core/fit_boundaries.h"
 #include "core/hex_mesh.h"
 #include "core/improve_quality.h"
 #include "core/model.h"
 #include "core/quality.h"
 #include "core/result.h"
 #include "core/run_context.h"
+#include "core/solids.h"
 
 namespace hexmesh {
 
@@ -33,6 +35,8 @@ struct RecognizeOptions {
   // Planes closer than merge_tolerance * the smallest target size near them are merged into
   // one (the paper's thin-area case, Fig. 5a). Dimensionless, default 0.05.
   double merge_tolerance = 0.05;
+  // Tessellation and checks of the non-rectilinear bodies (PrepareSolids).
+  SolidOptions solids;
 };
 
 // A body whose volume in the DRM differs from its exact volume (merged planes shrank it).
@@ -45,12 +49,17 @@ struct LostVolume {
 
 struct Recognition {
   DividedModel drm;
+  // The non-rectilinear bodies as checked solids (one entry per body, null for rectilinear
+  // ones). Their axis-aligned planar faces give DRM planes; the blocks' materials come from
+  // the rectilinear bodies only (solids own hexes by the inside test of FitBoundaries).
+  PreparedSolids solids;
   std::vector<LostVolume> lost;  // empty when every body keeps its volume
   std::size_t merged_planes = 0;
 };
 
-// Step 1 of the paper: body faces give planes per axis; planes closer than the tolerance are
-// merged; each block gets the material of the last body that owns it (or the domain's).
+// Step 1 of the paper: body faces give planes per axis (for solids: their axis-aligned planar
+// faces, PrepareSolids); planes closer than the tolerance are merged; each block gets the
+// material of the last rectilinear body that owns it (or the domain's).
 // divisions[i] = ceil(length / base size) per interval.
 Result<Recognition> RecognizeShapes(const Model& model, const RecognizeOptions& options,
                                     const RunContext& ctx);
@@ -114,7 +123,8 @@ struct GenerateOptions {
   RefineOptions refine;
   std::optional<DividedModel> drm_edits;  // the user's edited DRM, if any
   std::uint64_t max_elements_cap = 0;      // a caller-wide cap (server); 0 = none
-  ImproveOptions improve;                  // the quality-improvement stage after BuildMesh
+  FitOptions fit;                          // boundary fitting of those bodies after BuildMesh
+  ImproveOptions improve;                  // the quality-improvement stage after fitting
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures
@@ -125,6 +135,7 @@ struct MeshResult {
   RefinementFigures refinement;
   HexMesh mesh;
   QualityReport quality;
+  FitFigures fit;          // what FitBoundaries did (interface distances, volume errors, ...)
   ImproveFigures improve;  // what ImproveQuality did (min scaled Jacobian before/after, ...)
 };
 

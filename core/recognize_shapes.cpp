@@ -36,7 +36,7 @@ std::vector<int> BlockMaterials(const Model& model, const std::array<std::vector
                                 0.5 * (planes[2][k] + planes[2][k + 1]));
         int m = model.domain.material;
         for (const Body& body : model.bodies)  // later bodies override earlier ones
-          if (BodyContains(body, c)) m = body.material;
+          if (IsRectilinear(body) && BodyContains(body, c)) m = body.material;
         mat[i + nx * (j + ny * k)] = m;
       }
   return mat;
@@ -49,16 +49,26 @@ Result<Recognition> RecognizeShapes(const Model& model, const RecognizeOptions& 
   if (auto s = ValidateModel(model); !s) return s.error();
   if (!(options.merge_tolerance >= 0 && options.merge_tolerance < 0.5))
     return InvalidArgument("merge tolerance must be in [0, 0.5) (got " + detail::Num(options.merge_tolerance) + ")");
-  ctx.report("recognize", 0.0, "collecting body faces");
+  ctx.report("recognize", 0.0, "checking solids");
+  auto solids = PrepareSolids(model, options.solids, ctx);
+  if (!solids) return solids.error();
+  ctx.report("recognize", 0.2, "collecting body faces");
   const Box& dom = model.domain.box;
   const std::vector<Bubble> bubbles = AllBubbles(model);
   Recognition rec;
+  rec.solids = std::move(solids.value());
   std::array<std::vector<double>, 3> exact_planes;
   for (int a = 0; a < 3; ++a) {
     std::vector<double> c = {dom.min[a], dom.max[a]};
-    for (const Body& body : model.bodies)
-      for (double v : BodyFaceCoordinates(body, a))
+    for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+      if (const PreparedSolid* solid = rec.solids.by_body[b].get()) {
+        for (const AxisFacePlane& f : solid->face_planes)
+          if (f.axis == a && f.coordinate > dom.min[a] && f.coordinate < dom.max[a]) c.push_back(f.coordinate);
+        continue;
+      }
+      for (double v : BodyFaceCoordinates(model.bodies[b], a))
         if (v > dom.min[a] && v < dom.max[a]) c.push_back(v);
+    }
     std::sort(c.begin(), c.end());
     c.erase(std::unique(c.begin(), c.end()), c.end());
     exact_planes[a] = c;
@@ -91,6 +101,7 @@ Result<Recognition> RecognizeShapes(const Model& model, const RecognizeOptions& 
   // Thin-area check (paper Fig. 5a): a body whose planes were merged loses volume.
   for (std::size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& body = model.bodies[i];
+    if (rec.solids.by_body[i]) continue;  // solids: FitBoundaries reports their volume error
     std::array<std::vector<double>, 3> own;
     for (int a = 0; a < 3; ++a) {
       own[a] = {dom.min[a], dom.max[a]};
@@ -114,6 +125,7 @@ Result<Recognition> ApplyDrmEdits(const Model& model, const Recognition& recogni
   const char* names[3] = {"x", "y", "z"};
   Recognition out;
   out.drm = edited;
+  out.solids = recognized.solids;
   for (int a = 0; a < 3; ++a) {
     const auto& want = recognized.drm.axes[a];
     const auto& got = edited.axes[a];

@@ -115,9 +115,10 @@ struct Grid {
     inv = 1.0 / h;
     for (int k = 0; k < D; ++k) n[k] = std::max(1, static_cast<int>(std::ceil(ext[k] * inv)));
   }
-  // Fills the cells from the items' bounding boxes: box(i, blo, bhi).
-  template <class BoxFn>
-  void Fill(std::size_t count, const BoxFn& box) {
+  // Fills the cells from the items' bounding boxes box(i, blo, bhi), keeping item i in cell c
+  // only when keep(i, c) (a conservative overlap test; the box alone when it says true).
+  template <class BoxFn, class KeepFn>
+  void Fill(std::size_t count, const BoxFn& box, const KeepFn& keep) {
     std::vector<std::array<int, 2 * D>> ranges(count);
     start.assign(cells() + 1, 0);
     for (std::size_t i = 0; i < count; ++i) {
@@ -127,20 +128,30 @@ struct Grid {
         ranges[i][k] = Cell(blo[k], k);
         ranges[i][D + k] = Cell(bhi[k], k);
       }
-      ForCells(ranges[i], [&](std::size_t c) { ++start[c + 1]; });
+      ForCells(ranges[i], [&](std::size_t c, const std::array<int, D>& cc) {
+        if (keep(i, cc)) ++start[c + 1];
+      });
     }
     for (std::size_t c = 0; c < cells(); ++c) start[c + 1] += start[c];
     items.resize(start.back());
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < count; ++i)
-      ForCells(ranges[i], [&](std::size_t c) { items[fill[c]++] = static_cast<std::uint32_t>(i); });
+      ForCells(ranges[i], [&](std::size_t c, const std::array<int, D>& cc) {
+        if (keep(i, cc)) items[fill[c]++] = static_cast<std::uint32_t>(i);
+      });
+    ComputeEmptyDistance();
+  }
+  template <class BoxFn>
+  void Fill(std::size_t count, const BoxFn& box) {
+    Fill(count, box, [](std::size_t, const std::array<int, D>&) { return true; });
   }
   template <class Fn>
   void ForCells(const std::array<int, 2 * D>& r, const Fn& fn) const {
     std::array<int, D> c;
     for (int k = 0; k < D; ++k) c[k] = r[k];
+    if (Empty(r)) return;
     for (;;) {
-      fn(Index(c));
+      fn(Index(c), c);
       int k = 0;
       for (; k < D; ++k) {
         if (++c[k] <= r[D + k]) break;
@@ -149,36 +160,88 @@ struct Grid {
       if (k == D) return;
     }
   }
-  // Ring search: visits the cells at Chebyshev distance 0, 1, 2, ... from p's (clamped) cell,
-  // calling visit(item) for each listed item; stops when best2() <= the squared distance from
-  // p to every unvisited cell, or when all cells were visited.
+  static bool Empty(const std::array<int, 2 * D>& r) {
+    for (int k = 0; k < D; ++k)
+      if (r[k] > r[D + k]) return true;
+    return false;
+  }
+  // Per cell, the Chebyshev distance (in cells) to the nearest cell with items: rings closer
+  // than that hold nothing, so a search starts there. Multi-source BFS over the neighbours.
+  std::vector<std::uint16_t> empty_distance;
+  void ComputeEmptyDistance() {
+    const std::size_t nc = cells();
+    constexpr std::uint16_t kFar = 0xFFFF;
+    empty_distance.assign(nc, kFar);
+    std::vector<std::size_t> frontier, next;
+    for (std::size_t c = 0; c < nc; ++c)
+      if (start[c + 1] > start[c]) {
+        empty_distance[c] = 0;
+        frontier.push_back(c);
+      }
+    std::uint16_t d = 0;
+    while (!frontier.empty() && d < kFar - 1) {
+      ++d;
+      next.clear();
+      for (std::size_t c : frontier) {
+        std::array<int, D> cc;
+        std::size_t rest = c;
+        for (int k = 0; k < D; ++k) {
+          cc[k] = static_cast<int>(rest % static_cast<std::size_t>(n[k]));
+          rest /= static_cast<std::size_t>(n[k]);
+        }
+        std::array<int, 2 * D> r;
+        for (int k = 0; k < D; ++k) {
+          r[k] = std::max(0, cc[k] - 1);
+          r[D + k] = std::min(n[k] - 1, cc[k] + 1);
+        }
+        ForCells(r, [&](std::size_t nb, const std::array<int, D>&) {
+          if (empty_distance[nb] == kFar) {
+            empty_distance[nb] = d;
+            next.push_back(nb);
+          }
+        });
+      }
+      frontier.swap(next);
+    }
+  }
+  // Ring search: visits the cells at Chebyshev distance r0, r0 + 1, ... from p's (clamped)
+  // cell (r0: the distance to the nearest cell with items), calling visit(item) for each listed
+  // item; stops when best2() <= the squared distance from p to every unvisited cell, or when
+  // all cells were visited.
   template <class Visit, class Best>
   void Search(const Vec& p, const Visit& visit, const Best& best2) const {
     std::array<int, D> c0;
     for (int k = 0; k < D; ++k) c0[k] = Cell(p[k], k);
     int max_r = 0;
     for (int k = 0; k < D; ++k) max_r = std::max({max_r, c0[k], n[k] - 1 - c0[k]});
-    for (int r = 0; r <= max_r; ++r) {
+    const int r0 = empty_distance.empty() ? 0 : empty_distance[Index(c0)];
+    for (int r = r0; r <= max_r; ++r) {
+      const auto visit_cell = [&](std::size_t ci, const std::array<int, D>&) {
+        for (std::uint32_t j = start[ci]; j < start[ci + 1]; ++j) visit(items[j]);
+      };
+      if (r == 0) {
+        visit_cell(Index(c0), c0);
+      } else {
+        // The shell, once each: for the fixed axis k at c0[k] -/+ r, the axes before k over
+        // the open range, the axes after it over the closed one.
+        for (int k = 0; k < D; ++k)
+          for (int side : {-1, 1}) {
+            const int ck = c0[k] + side * r;
+            if (ck < 0 || ck >= n[k]) continue;
+            std::array<int, 2 * D> face;
+            for (int j = 0; j < D; ++j) {
+              const int ext = j < k ? r - 1 : r;
+              face[j] = std::max(0, c0[j] - ext);
+              face[D + j] = std::min(n[j] - 1, c0[j] + ext);
+            }
+            face[k] = face[D + k] = ck;
+            ForCells(face, visit_cell);
+          }
+      }
       std::array<int, 2 * D> range;
       for (int k = 0; k < D; ++k) {
         range[k] = std::max(0, c0[k] - r);
         range[D + k] = std::min(n[k] - 1, c0[k] + r);
-      }
-      std::array<int, D> c;
-      for (int k = 0; k < D; ++k) c[k] = range[k];
-      for (;;) {
-        bool shell = false;
-        for (int k = 0; k < D; ++k) shell = shell || c[k] == c0[k] - r || c[k] == c0[k] + r;
-        if (shell || r == 0) {
-          const std::size_t ci = Index(c);
-          for (std::uint32_t j = start[ci]; j < start[ci + 1]; ++j) visit(items[j]);
-        }
-        int k = 0;
-        for (; k < D; ++k) {
-          if (++c[k] <= range[D + k]) break;
-          c[k] = range[k];
-        }
-        if (k == D) break;
       }
       // Lower bound on the distance to the unvisited cells: the slabs beyond each side of the
       // visited block that is not at the grid's edge.
@@ -199,6 +262,28 @@ struct Grid {
     }
   }
 };
+
+// Conservative triangle / cube overlap (separating axes: the box's, the triangle's normal and
+// the 9 edge cross products) for the cube of centre c and half size hs (inflated by the
+// caller against rounding).
+bool TriangleTouchesCube(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                         const Eigen::Vector3d& centre, double hs) {
+  const Eigen::Vector3d v[3] = {a - centre, b - centre, c - centre};
+  const Eigen::Vector3d e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  const auto separated = [&](const Eigen::Vector3d& l) {
+    const double p0 = v[0].dot(l), p1 = v[1].dot(l), p2 = v[2].dot(l);
+    const double r = hs * l.cwiseAbs().sum() * (1 + 1e-9);
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::Vector3d l = Eigen::Vector3d::Unit(i).cross(e[j]);
+      if (l.squaredNorm() > 0 && separated(l)) return false;
+    }
+  const Eigen::Vector3d nrm = e[0].cross(e[1]);
+  if (nrm.squaredNorm() > 0 && separated(nrm)) return false;
+  return true;  // the bounding boxes overlap (the caller's cell range)
+}
 
 // One triangle for the inside test: its vertices, the sign of its xy projection's
 // orientation (never 0: zero-area projections are left out) and its top z.
@@ -312,11 +397,19 @@ SolidIndex::SolidIndex(TriangleSurface surface) : impl_(std::make_unique<Impl>()
   // 3D: a surface crosses ~ (cells)^(2/3) cells; about 2 cells per triangle keeps a few
   // triangles per occupied cell.
   m.grid.Size(lo, hi, nt, 2.0);
-  m.grid.Fill(nt, [&](std::size_t t, Eigen::Vector3d& blo, Eigen::Vector3d& bhi) {
-    const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
-    blo = a.cwiseMin(b).cwiseMin(c);
-    bhi = a.cwiseMax(b).cwiseMax(c);
-  });
+  const Grid<3>& g3 = m.grid;
+  const double hs = 0.5 * g3.h * (1 + 1e-6) + 1e-12 * (hi - lo).norm();
+  m.grid.Fill(
+      nt,
+      [&](std::size_t t, Eigen::Vector3d& blo, Eigen::Vector3d& bhi) {
+        const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
+        blo = a.cwiseMin(b).cwiseMin(c);
+        bhi = a.cwiseMax(b).cwiseMax(c);
+      },
+      [&](std::size_t t, const std::array<int, 3>& cc) {
+        const Eigen::Vector3d centre = g3.lo + g3.h * Eigen::Vector3d(cc[0] + 0.5, cc[1] + 0.5, cc[2] + 0.5);
+        return TriangleTouchesCube(m.V(t, 0), m.V(t, 1), m.V(t, 2), centre, hs);
+      });
 }
 
 SolidIndex::~SolidIndex() = default;

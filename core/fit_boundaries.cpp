@@ -1,0 +1,950 @@
+// FitBoundaries: labels hexes by the solids, pads and projects the interfaces onto the true
+// surfaces (see fit_boundaries.h for the steps).
+#include "core/fit_boundaries.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <map>
+#include <memory>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <Eigen/Geometry>
+
+#include "core/body_geometry.h"
+#include "core/flat_hash.h"
+#include "core/hex_numbering.h"
+#include "core/parallel.h"
+#include "core/quality.h"
+
+namespace hexmesh {
+namespace {
+
+constexpr std::uint32_t kNone = 0xffffffffu;
+constexpr int kDomainOwner = -1;
+
+// Node -> incident hexes, compressed rows.
+struct Incidence {
+  std::vector<std::uint32_t> offset;  // node_count + 1
+  std::vector<std::uint32_t> hexes;
+
+  Incidence(const std::vector<std::uint32_t>& conn, std::size_t nodes) : offset(nodes + 1, 0) {
+    for (std::uint32_t v : conn) ++offset[v + 1];
+    for (std::size_t i = 0; i < nodes; ++i) offset[i + 1] += offset[i];
+    hexes.resize(conn.size());
+    std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t i = 0; i < conn.size(); ++i) hexes[fill[conn[i]]++] = static_cast<std::uint32_t>(i / 8);
+  }
+  const std::uint32_t* begin(std::uint32_t v) const { return hexes.data() + offset[v]; }
+  const std::uint32_t* end(std::uint32_t v) const { return hexes.data() + offset[v + 1]; }
+};
+
+using FaceKey = std::array<std::uint32_t, 4>;
+struct FaceKeyHash {
+  std::size_t operator()(const FaceKey& k) const {
+    std::uint64_t h = 0;
+    for (std::uint32_t v : k) h = detail::MixKey(h ^ v);
+    return static_cast<std::size_t>(h);
+  }
+};
+
+FaceKey FaceNodes(const std::vector<std::uint32_t>& conn, std::uint32_t h, int f) {
+  const auto& fc = hex::kFaceCorners[f];
+  return {conn[8 * h + fc[0]], conn[8 * h + fc[1]], conn[8 * h + fc[2]], conn[8 * h + fc[3]]};
+}
+
+FaceKey Sorted(FaceKey k) {
+  std::sort(k.begin(), k.end());
+  return k;
+}
+
+// The hex other than h that has all four nodes of face f of h, or kNone (a domain face).
+std::uint32_t FaceNeighbour(const std::vector<std::uint32_t>& conn, const Incidence& inc, std::uint32_t h, int f) {
+  const FaceKey q = FaceNodes(conn, h, f);
+  for (const std::uint32_t* it = inc.begin(q[0]); it != inc.end(q[0]); ++it) {
+    const std::uint32_t n = *it;
+    if (n == h) continue;
+    int found = 0;
+    for (int c = 0; c < 8; ++c) {
+      const std::uint32_t v = conn[8 * n + c];
+      found += v == q[1] || v == q[2] || v == q[3];
+    }
+    if (found == 3) return n;
+  }
+  return kNone;
+}
+
+Eigen::Vector3d Pos(const std::vector<double>& xyz, std::uint32_t v) {
+  return {xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]};
+}
+
+Eigen::Vector3d Centroid(const HexMesh& mesh, std::uint32_t h) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 8; ++k) c += Pos(mesh.xyz, mesh.hexes[8 * h + k]);
+  return c / 8.0;
+}
+
+// The face's axis plane (axis and coordinate) when its 4 nodes share a coordinate exactly.
+bool FacePlane(const std::vector<double>& xyz, const FaceKey& q, int* axis, double* coord) {
+  for (int a = 0; a < 3; ++a) {
+    const double c = xyz[3 * q[0] + a];
+    if (xyz[3 * q[1] + a] == c && xyz[3 * q[2] + a] == c && xyz[3 * q[3] + a] == c) {
+      *axis = a;
+      *coord = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+struct SolidFace {
+  std::uint32_t hex;        // the side that is owned by `solid` (the later owner)
+  std::uint32_t other;      // the hex across
+  int face;                 // local face of `hex`
+  int solid;                // body index of the solid whose surface it lies on
+};
+
+struct NodeConstraint {
+  int count = 0;
+  std::array<int, 3> axis{};
+  std::array<double, 3> coord{};
+  void Add(int a, double c) {
+    for (int i = 0; i < count; ++i)
+      if (axis[i] == a) return;
+    if (count < 3) {
+      axis[count] = a;
+      coord[count] = c;
+      ++count;
+    }
+  }
+};
+
+// A solid whose surface is a prism along `axis` (caps at low and high, walls parallel to the
+// axis within the tolerance): fitted in 2.5D, see ExtrudedSheet.
+struct Extrusion {
+  int axis = 2;
+  double low = 0.0, high = 0.0;
+};
+
+std::optional<Extrusion> DetectExtrusion(const SolidIndex& index, double tolerance_deg) {
+  const TriangleSurface& s = index.surface();
+  const Box& b = index.bounds();
+  const double sin_tol = std::sin(tolerance_deg * 3.14159265358979323846 / 180.0);
+  for (int a = 0; a < 3; ++a) {
+    const double lo = b.min[a], hi = b.max[a];
+    bool ok = true;
+    for (std::size_t t = 0; t < s.triangle_count() && ok; ++t) {
+      const Eigen::Vector3d p0 = s.vertex(s.triangles[3 * t]), p1 = s.vertex(s.triangles[3 * t + 1]),
+                            p2 = s.vertex(s.triangles[3 * t + 2]);
+      if ((p0[a] == lo && p1[a] == lo && p2[a] == lo) || (p0[a] == hi && p1[a] == hi && p2[a] == hi)) continue;
+      const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
+      ok = std::abs(n[a]) <= sin_tol * n.norm();
+    }
+    if (ok) return Extrusion{a, lo, hi};
+  }
+  return std::nullopt;
+}
+
+// True when every triangle lies in one of the solid's exact axis face planes: the solid is
+// rectilinear after all (a box from an STL file) and labelling alone meshes it exactly.
+bool AllFacesOnExactPlanes(const PreparedSolid& solid) {
+  const TriangleSurface& s = solid.index->surface();
+  for (std::size_t t = 0; t < s.triangle_count(); ++t) {
+    bool on = false;
+    for (const AxisFacePlane& p : solid.face_planes) {
+      if (!p.exact) continue;
+      on = s.vertices[3 * s.triangles[3 * t] + p.axis] == p.coordinate &&
+           s.vertices[3 * s.triangles[3 * t + 1] + p.axis] == p.coordinate &&
+           s.vertices[3 * s.triangles[3 * t + 2] + p.axis] == p.coordinate;
+      if (on) break;
+    }
+    if (!on) return false;
+  }
+  return true;
+}
+
+// One face of a padding sheet, seen from both sides.
+struct SheetFace {
+  std::uint32_t in_hex;
+  int in_face;
+  std::uint32_t out_hex;
+  int out_face;
+};
+
+int LocalFaceOf(const std::vector<std::uint32_t>& conn, std::uint32_t h, const FaceKey& sorted_key) {
+  for (int g = 0; g < 6; ++g)
+    if (Sorted(FaceNodes(conn, h, g)) == sorted_key) return g;
+  return -1;
+}
+
+class Fitter {
+ public:
+  Fitter(HexMesh& mesh, const Model& model, const PreparedSolids& solids, const FitOptions& options,
+         const RunContext& ctx)
+      : mesh_(mesh), model_(model), solids_(solids), options_(options), ctx_(ctx) {}
+
+  Result<FitFigures> Run() {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const auto& s : solids_.by_body)
+      if (s) {
+        ++fig_.solids;
+        fig_.max_tessellation_deviation = std::max(fig_.max_tessellation_deviation, s->tessellation_deviation);
+      }
+    if (fig_.solids == 0) return fig_;
+    ctx_.report("fit", 0.0, "labelling hexes");
+    hexes_before_ = mesh_.hex_count();
+    nodes_before_ = mesh_.node_count();
+    original_xyz_ = mesh_.xyz;
+    original_conn_ = mesh_.hexes;
+    changed_hex_.assign(mesh_.hex_count(), 0);
+    source_.resize(mesh_.hex_count());
+    for (std::size_t h = 0; h < source_.size(); ++h) source_[h] = static_cast<std::uint32_t>(h);
+    moved_node_.assign(mesh_.node_count(), 0);
+    if (auto s = Label(); !s) return s.error();
+    // The solids, in body order: extruded ones in 2.5D, the others in 3D afterwards.
+    std::vector<int> general;
+    for (std::size_t b = 0; b < solids_.by_body.size(); ++b) {
+      const PreparedSolid* solid = solids_.by_body[b].get();
+      if (solid == nullptr || AllFacesOnExactPlanes(*solid)) continue;
+      if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
+      ctx_.report("fit", 0.2 + 0.5 * b / solids_.by_body.size(), "fitting " + model_.bodies[b].name);
+      if (auto e = DetectExtrusion(*solid->index, 0.5)) {
+        ExtrudedSheet(static_cast<int>(b), *e);
+      } else {
+        general.push_back(static_cast<int>(b));
+        extrusion_.push_back({});
+      }
+    }
+    if (!general.empty()) {
+      Incidence inc(mesh_.hexes, mesh_.node_count());
+      std::vector<SheetFace> faces = FindSolidFaces(inc, general);
+      fig_.interface_quads += faces.size();
+      Project3D(inc, faces);
+      if (options_.padding == PaddingLayers::kBothSides) PadMaterials(inc, faces);
+    }
+    if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
+    ctx_.report("fit", 0.8, "rebuilding boundary quads");
+    fig_.padding_hexes = mesh_.hex_count() - hexes_before_;
+    Incidence inc(mesh_.hexes, mesh_.node_count());
+    RebuildQuads(inc);
+    Measure(inc);
+    fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ctx_.report("fit", 1.0, "done");
+    return fig_;
+  }
+
+ private:
+  static constexpr int kUnknownOwner = -2;
+
+  int MaterialOf(int owner) const { return owner == kDomainOwner ? model_.domain.material : model_.bodies[owner].material; }
+
+  const PreparedSolid* SolidOf(int body) const {
+    return body >= 0 && static_cast<std::size_t>(body) < solids_.by_body.size() ? solids_.by_body[body].get() : nullptr;
+  }
+
+  int OwnerAt(const Eigen::Vector3d& c) const {
+    for (int b = static_cast<int>(model_.bodies.size()) - 1; b >= 0; --b)
+      if (BodyOrSolidContains(model_.bodies[b], SolidOf(b), c)) return b;
+    return kDomainOwner;
+  }
+
+  int Owner(std::uint32_t h) {
+    if (owner_[h] == kUnknownOwner) owner_[h] = OwnerAt(Centroid(mesh_, h));
+    return owner_[h];
+  }
+  int OwnerConst(std::uint32_t h) const { return owner_[h] == kUnknownOwner ? OwnerAt(Centroid(mesh_, h)) : owner_[h]; }
+
+  void AddHex(const std::array<std::uint32_t, 8>& corners, int material, int owner, std::uint32_t source) {
+    mesh_.hexes.insert(mesh_.hexes.end(), corners.begin(), corners.end());
+    mesh_.hex_material.push_back(material);
+    owner_.push_back(owner);
+    source_.push_back(source);
+    changed_hex_.push_back(1);
+  }
+
+  std::uint32_t AddNode(const Eigen::Vector3d& p) {
+    const auto id = static_cast<std::uint32_t>(mesh_.node_count());
+    for (int a = 0; a < 3; ++a) mesh_.xyz.push_back(p[a]);
+    moved_node_.push_back(1);
+    return id;
+  }
+
+  // Step 1: the hexes whose centroid lies in a solid's bounds get the owner of their centroid.
+  Status Label() {
+    const std::size_t n = mesh_.hex_count();
+    owner_.assign(n, kUnknownOwner);
+    std::vector<Box> bounds;
+    for (const auto& s : solids_.by_body)
+      if (s) bounds.push_back(s->index->bounds());
+    std::vector<std::uint64_t> relabelled(8, 0);
+    std::atomic<bool> stop{false};
+    detail::ParallelChunks(n, [&](int chunk, std::size_t begin, std::size_t end) {
+      for (std::size_t h = begin; h < end; ++h) {
+        if (((h - begin) & 0xfff) == 0 && ctx_.cancelled()) {
+          stop = true;
+          return;
+        }
+        const Eigen::Vector3d c = Centroid(mesh_, static_cast<std::uint32_t>(h));
+        bool near = false;
+        for (const Box& b : bounds) {
+          bool in = true;
+          for (int a = 0; a < 3 && in; ++a) in = c[a] >= b.min[a] && c[a] <= b.max[a];
+          near = near || in;
+        }
+        if (!near) continue;
+        const int owner = OwnerAt(c);
+        owner_[h] = owner;
+        const int m = MaterialOf(owner);
+        if (m != mesh_.hex_material[h]) {
+          mesh_.hex_material[h] = m;
+          changed_hex_[h] = 1;
+          ++relabelled[chunk];
+        }
+      }
+    });
+    if (stop) return Cancelled("cancelled while labelling hexes");
+    for (auto r : relabelled) fig_.hexes_relabelled += r;
+    return {};
+  }
+
+  // Mean length of the hex edges at node v, as built: the local size.
+  double LocalSize(std::uint32_t v) {
+    if (v >= nodes_before_) return 0.0;
+    auto it = local_size_.find(v);
+    if (it != local_size_.end()) return it->second;
+    if (!original_inc_) original_inc_ = std::make_unique<Incidence>(original_conn_, nodes_before_);
+    double sum = 0.0;
+    int count = 0;
+    for (const std::uint32_t* h = original_inc_->begin(v); h != original_inc_->end(v); ++h) {
+      const std::uint32_t* hv = &original_conn_[8 * *h];
+      int c = 0;
+      while (c < 7 && hv[c] != v) ++c;
+      for (int k : hex::kCornerFrame[c]) {
+        sum += (Pos(original_xyz_, hv[k]) - Pos(original_xyz_, v)).norm();
+        ++count;
+      }
+    }
+    const double size = count > 0 ? sum / count : 0.0;
+    local_size_[v] = size;
+    return size;
+  }
+
+  bool IsExactFacePlane(int solid, int axis, double c) const {
+    for (const AxisFacePlane& p : SolidOf(solid)->face_planes)
+      if (p.exact && p.axis == axis && p.coordinate == c) return true;
+    return false;
+  }
+
+  // The planes node v must stay on: domain sides, rectilinear interfaces through it, and the
+  // exact planar faces of solids whose faces meet at it. `solid_faces_in_one_plane` tells
+  // whether every solid face at v lies in one such plane (v inside a planar face).
+  NodeConstraint Constraints(const Incidence& inc, std::uint32_t v, bool* solid_faces_in_one_plane,
+                             bool with_solid_planes = true) const {
+    NodeConstraint con;
+    const Box& dom = model_.domain.box;
+    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+    for (int a = 0; a < 3; ++a)
+      if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
+    bool in_plane = true;
+    int plane_axis = -1, solid_faces = 0;
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) {
+      const std::uint32_t h = *it;
+      for (int f = 0; f < 6; ++f) {
+        const FaceKey q = FaceNodes(mesh_.hexes, h, f);
+        if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+        const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, h, f);
+        if (o == kNone || mesh_.hex_material[o] == mesh_.hex_material[h] || o < h) continue;
+        int axis = -1;
+        double c = 0.0;
+        const bool planar = FacePlane(mesh_.xyz, q, &axis, &c);
+        const int later = std::max(OwnerConst(h), OwnerConst(o));
+        if (SolidOf(later) == nullptr) {
+          if (planar) con.Add(axis, c);  // a rectilinear interface stays on its plane
+          continue;
+        }
+        ++solid_faces;
+        if (planar && IsExactFacePlane(later, axis, c)) {
+          if (with_solid_planes) con.Add(axis, c);
+          if (plane_axis < 0) plane_axis = axis;
+          if (plane_axis != axis) in_plane = false;
+        } else {
+          in_plane = false;
+        }
+      }
+    }
+    if (solid_faces_in_one_plane) *solid_faces_in_one_plane = in_plane && plane_axis >= 0 && solid_faces > 0;
+    return con;
+  }
+
+  // The extruded solid's region widened along its axis by one and a half hex layers beyond the
+  // caps: its boundary is the padding sheet. Inside the caps' range the sheet runs along the
+  // solid's walls; beyond them it runs on through the neighbouring material and closes across
+  // the axis, so the sheet turns at the caps' rims with a layer of hexes whose face lies in the
+  // cap plane: the rim (a feature edge) is kept, and no hex has two faces on the walls.
+  void ExtrudedSheet(int body, const Extrusion& e) {
+    const PreparedSolid& solid = *SolidOf(body);
+    const SolidIndex& index = *solid.index;
+    const int a = e.axis;
+    const double mid = 0.5 * (e.low + e.high);
+    const Box& bounds = index.bounds();
+    const std::size_t n = mesh_.hex_count();
+    // Membership is decided on the hexes as built (a padding hex takes its source's), and a
+    // solid reaches one layer further for every other extruded solid inside its bounds, so
+    // that the sheets of nested solids with common cap planes (a coil and the air inside it)
+    // are nested too: they neither coincide nor cross.
+    double reach = 1.5;
+    for (std::size_t t = 0; t < solids_.by_body.size(); ++t) {
+      const PreparedSolid* other = solids_.by_body[t].get();
+      if (other == nullptr || static_cast<int>(t) == body || !DetectExtrusion(*other->index, 0.5)) continue;
+      const Box& ob = other->index->bounds();
+      bool inside = true;
+      for (int k = 0; k < 3; ++k) inside = inside && ob.min[k] >= bounds.min[k] && ob.max[k] <= bounds.max[k];
+      if (inside) reach += 1.0;
+    }
+    std::vector<char> source_in_k(hexes_before_, 0);
+    detail::ParallelChunks(hexes_before_, [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t h = begin; h < end; ++h) {
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 8; ++k) {
+          const Eigen::Vector3d p = Pos(original_xyz_, original_conn_[8 * h + k]);
+          c += p;
+          lo = std::min(lo, p[a]);
+          hi = std::max(hi, p[a]);
+        }
+        c /= 8.0;
+        const double ext = hi - lo;
+        if (!(c[a] > e.low - reach * ext && c[a] < e.high + reach * ext)) continue;
+        bool in_bounds = true;
+        for (int k = 0; k < 3 && in_bounds; ++k)
+          if (k != a) in_bounds = c[k] >= bounds.min[k] && c[k] <= bounds.max[k];
+        if (!in_bounds) continue;
+        c[a] = mid;
+        source_in_k[h] = index.Contains(c) ? 1 : 0;
+      }
+    });
+    std::vector<char> in_k(n, 0);
+    for (std::size_t h = 0; h < n; ++h) in_k[h] = source_in_k[source_[h]];
+    Incidence inc(mesh_.hexes, mesh_.node_count());
+    std::vector<SheetFace> faces;
+    for (std::uint32_t h = 0; h < n; ++h) {
+      if (!in_k[h]) continue;
+      for (int f = 0; f < 6; ++f) {
+        const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, h, f);
+        if (o == kNone || in_k[o]) continue;
+        faces.push_back({h, f, o, LocalFaceOf(mesh_.hexes, o, Sorted(FaceNodes(mesh_.hexes, h, f)))});
+      }
+    }
+    // Project the nodes of the sheet's wall faces (normal across the axis) onto the walls.
+    std::vector<std::uint32_t> wall_nodes;
+    for (const SheetFace& sf : faces) {
+      const FaceKey q = FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face);
+      const Eigen::Vector3d nrm = (Pos(mesh_.xyz, q[2]) - Pos(mesh_.xyz, q[0])).cross(Pos(mesh_.xyz, q[3]) - Pos(mesh_.xyz, q[1]));
+      if (std::abs(nrm[a]) > 0.5 * nrm.norm()) continue;
+      for (std::uint32_t v : q) wall_nodes.push_back(v);
+      // Solid faces on this sheet: those between different materials inside the caps' range.
+      const Eigen::Vector3d mid_face = 0.25 * (Pos(mesh_.xyz, q[0]) + Pos(mesh_.xyz, q[1]) + Pos(mesh_.xyz, q[2]) + Pos(mesh_.xyz, q[3]));
+      if (mid_face[a] > e.low && mid_face[a] < e.high && mesh_.hex_material[sf.in_hex] != mesh_.hex_material[sf.out_hex])
+        ++fig_.interface_quads;
+    }
+    std::sort(wall_nodes.begin(), wall_nodes.end());
+    wall_nodes.erase(std::unique(wall_nodes.begin(), wall_nodes.end()), wall_nodes.end());
+    std::vector<Eigen::Vector3d> target(wall_nodes.size());
+    std::vector<char> feature(wall_nodes.size(), 0);
+    const double tol = 1e-12 * (bounds.max - bounds.min).norm();
+    detail::ParallelChunks(wall_nodes.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        const std::uint32_t v = wall_nodes[i];
+        const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+        Eigen::Vector3d rim = p;
+        rim[a] = e.low;  // the walls' cross-section: the rim of the low cap
+        const std::optional<SurfacePoint> on_rim = index.ClosestInPlane(rim, a, e.low);
+        if (on_rim && on_rim->distance <= tol) {  // on a wall already (a straight one)
+          target[i] = p;
+          continue;
+        }
+        // Off the walls: the node keeps its domain sides and rectilinear interfaces, but not
+        // the planes of the solid's own straight walls (it is not on them).
+        NodeConstraint all = Constraints(inc, v, nullptr, false), con;
+        for (int k = 0; k < all.count; ++k)
+          if (all.axis[k] != a) con.Add(all.axis[k], all.coord[k]);
+        std::optional<SurfacePoint> sp;
+        if (con.count == 0) sp = on_rim;
+        else if (con.count == 1) sp = index.ClosestOnLine(rim, a, e.low, con.axis[0], con.coord[0]);
+        Eigen::Vector3d q = p;
+        if (sp) {
+          q = sp->point;
+          q[a] = p[a];
+          for (int k = 0; k < con.count; ++k) q[con.axis[k]] = con.coord[k];
+        }
+        target[i] = q;
+        feature[i] = (p[a] == e.low || p[a] == e.high) && q != p;
+      }
+    });
+    for (std::size_t i = 0; i < wall_nodes.size(); ++i) {
+      const std::uint32_t v = wall_nodes[i];
+      LocalSize(v);
+      for (int k = 0; k < 3; ++k) mesh_.xyz[3 * v + k] = target[i][k];
+      moved_node_[v] = 1;
+      fig_.feature_nodes += feature[i];
+      if (target[i][a] >= e.low && target[i][a] <= e.high) projected_[v] = body;
+    }
+    if (options_.padding == PaddingLayers::kBothSides) {
+      std::vector<std::pair<std::uint32_t, int>> in_side, out_side;
+      for (const SheetFace& sf : faces) {
+        in_side.push_back({sf.in_hex, sf.in_face});
+        out_side.push_back({sf.out_hex, sf.out_face});
+      }
+      PadSide(inc, in_side, [&](std::uint32_t h) { return h < n && in_k[h]; });
+      PadSide(inc, out_side, [&](std::uint32_t h) { return h < n && !in_k[h]; });
+    }
+  }
+
+  // A padding layer on one side of a sheet: `faces` (hex, local face) are the sheet's faces
+  // seen from that side, `side(h)` tells whether hex h is on it. The nodes of the faces get a
+  // copy each, which the side's hexes use from now on, and every face becomes a hex between
+  // the copies and the original nodes (which stay with the other side). The copies are set
+  // off the sheet into the side by padding_offset times the local size.
+  template <class SidePredicate>
+  void PadSide(const Incidence& inc, const std::vector<std::pair<std::uint32_t, int>>& faces, SidePredicate side) {
+    if (faces.empty()) return;
+    // The side's hexes at each node of the sheet, grouped by the faces they share at the node
+    // (two groups when the side touches itself across an edge or a node of the sheet: each
+    // group needs a copy of its own, or the padding would join them).
+    std::vector<FaceKey> quads;
+    quads.reserve(faces.size());
+    std::unordered_set<std::uint64_t> sheet;  // hex * 6 + face
+    std::vector<std::uint32_t> nodes;
+    for (const auto& [h, f] : faces) {
+      const FaceKey q = FaceNodes(mesh_.hexes, h, f);
+      quads.push_back(q);
+      sheet.insert(std::uint64_t{h} * 6 + static_cast<std::uint64_t>(f));
+      for (std::uint32_t v : q) nodes.push_back(v);
+    }
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    // copy_of[(v, h)] for every side hex h at sheet node v.
+    std::unordered_map<std::uint64_t, std::uint32_t> copy_of;
+    auto key = [](std::uint32_t v, std::uint32_t h) { return (std::uint64_t{v} << 32) | h; };
+    for (std::uint32_t v : nodes) {
+      std::vector<std::uint32_t> hs;
+      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+        if (side(*it)) hs.push_back(*it);
+      std::vector<int> group(hs.size());
+      for (std::size_t i = 0; i < hs.size(); ++i) group[i] = static_cast<int>(i);
+      std::function<int(int)> find = [&](int i) { return group[i] == i ? i : group[i] = find(group[i]); };
+      for (std::size_t i = 0; i < hs.size(); ++i)
+        for (int f = 0; f < 6; ++f) {
+          const FaceKey q = FaceNodes(mesh_.hexes, hs[i], f);
+          if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+          if (sheet.count(std::uint64_t{hs[i]} * 6 + static_cast<std::uint64_t>(f))) continue;
+          const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, hs[i], f);
+          const auto j = std::find(hs.begin(), hs.end(), o);
+          if (j != hs.end()) group[find(static_cast<int>(i))] = find(static_cast<int>(j - hs.begin()));
+        }
+      // Per group: the outward normal from its sheet faces, then the copy's position.
+      std::map<int, Eigen::Vector3d> normal;
+      for (std::size_t i = 0; i < hs.size(); ++i) {
+        Eigen::Vector3d& n = normal.try_emplace(find(static_cast<int>(i)), Eigen::Vector3d::Zero()).first->second;
+        for (int f = 0; f < 6; ++f) {
+          if (!sheet.count(std::uint64_t{hs[i]} * 6 + static_cast<std::uint64_t>(f))) continue;
+          const FaceKey q = FaceNodes(mesh_.hexes, hs[i], f);
+          if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+          n += (Pos(mesh_.xyz, q[2]) - Pos(mesh_.xyz, q[0])).cross(Pos(mesh_.xyz, q[3]) - Pos(mesh_.xyz, q[1]));
+        }
+      }
+      // The copies keep the planes of the faces at the node that the side's hexes share
+      // among themselves across a material change (a cap between two materials inside the
+      // sheet), and the domain sides; they move off the sheet's own faces.
+      NodeConstraint con;
+      {
+        const Box& dom = model_.domain.box;
+        const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+        for (int a = 0; a < 3; ++a)
+          if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
+        for (std::uint32_t h : hs)
+          for (int f = 0; f < 6; ++f) {
+            const FaceKey q = FaceNodes(mesh_.hexes, h, f);
+            if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+            if (sheet.count(std::uint64_t{h} * 6 + static_cast<std::uint64_t>(f))) continue;
+            const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, h, f);
+            if (o == kNone || !side(o) || mesh_.hex_material[o] == mesh_.hex_material[h]) continue;
+            int axis = -1;
+            double c = 0.0;
+            if (FacePlane(mesh_.xyz, q, &axis, &c)) con.Add(axis, c);
+          }
+      }
+      const Eigen::Vector3d s = Pos(mesh_.xyz, v);
+      const Eigen::Vector3d o = v < nodes_before_ ? Pos(original_xyz_, v) : s;
+      const double delta = options_.padding_offset * std::max(LocalSize(v), 1e-300);
+      std::map<int, std::uint32_t> copy_of_group;
+      for (auto& [g, nrm] : normal) {
+        for (int k = 0; k < con.count; ++k) nrm[con.axis[k]] = 0.0;
+        Eigen::Vector3d pos = s;
+        const double len = nrm.norm();
+        if (len > 0) {
+          nrm /= len;
+          const double d = (o - s).dot(nrm);
+          pos = d <= -delta ? o : Eigen::Vector3d(s - delta * nrm);
+        }
+        for (int k = 0; k < con.count; ++k) pos[con.axis[k]] = con.coord[k];
+        const std::uint32_t c = AddNode(pos);
+        if (v < nodes_before_) local_size_[c] = LocalSize(v);
+        copy_of_group[g] = c;
+      }
+      for (std::size_t i = 0; i < hs.size(); ++i) copy_of[key(v, hs[i])] = copy_of_group[find(static_cast<int>(i))];
+    }
+    // The side's hexes use the copies; every sheet face becomes a hex between them.
+    for (const auto& [k, c] : copy_of) {
+      const auto v = static_cast<std::uint32_t>(k >> 32), h = static_cast<std::uint32_t>(k & 0xffffffffu);
+      for (int i = 0; i < 8; ++i)
+        if (mesh_.hexes[8 * h + i] == v) mesh_.hexes[8 * h + i] = c;
+      changed_hex_[h] = 1;
+    }
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const FaceKey& q = quads[i];
+      const std::uint32_t h = faces[i].first;
+      AddHex({copy_of[key(q[0], h)], copy_of[key(q[1], h)], copy_of[key(q[2], h)], copy_of[key(q[3], h)], q[0], q[1], q[2], q[3]},
+             mesh_.hex_material[h], owner_[h], source_[h]);
+    }
+  }
+
+  // The general (3D) method's interface: faces between different materials whose later owner
+  // is one of `solids`; in_hex is the solid's side.
+  std::vector<SheetFace> FindSolidFaces(const Incidence& inc, const std::vector<int>& solids) {
+    std::vector<char> wanted(model_.bodies.size(), 0);
+    for (int s : solids) wanted[s] = 1;
+    std::vector<SheetFace> out;
+    const std::size_t n = mesh_.hex_count();
+    for (std::uint32_t h = 0; h < n; ++h) {
+      if (owner_[h] == kUnknownOwner) continue;
+      for (int f = 0; f < 6; ++f) {
+        const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, h, f);
+        if (o == kNone || mesh_.hex_material[o] == mesh_.hex_material[h]) continue;
+        if (owner_[o] != kUnknownOwner && o < h) continue;  // seen from o
+        const int oh = Owner(h), oo = Owner(o);
+        const int later = std::max(oh, oo);
+        if (later < 0 || !wanted[later]) continue;
+        const FaceKey key = Sorted(FaceNodes(mesh_.hexes, h, f));
+        if (later == oh) out.push_back({h, f, o, LocalFaceOf(mesh_.hexes, o, key)});
+        else out.push_back({o, LocalFaceOf(mesh_.hexes, o, key), h, f});
+        solid_of_face_.push_back(later);
+      }
+    }
+    return out;
+  }
+
+  // Every node of the faces moves onto its solid's surface, kept on the planes it must stay on
+  // (domain sides, rectilinear interfaces, the solid's own exact planar faces).
+  void Project3D(const Incidence& inc, const std::vector<SheetFace>& faces) {
+    std::unordered_map<std::uint32_t, std::array<int, 3>> node_solids;
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      for (std::uint32_t v : FaceNodes(mesh_.hexes, faces[i].in_hex, faces[i].in_face)) {
+        auto [it, fresh] = node_solids.try_emplace(v, std::array<int, 3>{-1, -1, -1});
+        for (int& s : it->second) {
+          if (s == solid_of_face_[i]) break;
+          if (s < 0) {
+            s = solid_of_face_[i];
+            break;
+          }
+        }
+      }
+    }
+    std::vector<std::uint32_t> nodes;
+    for (const auto& [v, list] : node_solids) nodes.push_back(v);
+    std::sort(nodes.begin(), nodes.end());
+    std::vector<Eigen::Vector3d> target(nodes.size());
+    std::vector<char> feature(nodes.size(), 0);
+    detail::ParallelChunks(nodes.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        const std::uint32_t v = nodes[i];
+        const auto& list = node_solids.at(v);
+        const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+        bool in_one_plane = false;
+        const NodeConstraint con = Constraints(inc, v, &in_one_plane);
+        bool on_face = false;
+        if (con.count == 1 && in_one_plane) {
+          // Inside a planar face of the solid: already on the true surface, unless the
+          // staircase reaches beyond the face's rim there.
+          on_face = true;
+          for (int s : list) {
+            if (s < 0) break;
+            const SolidIndex& index = *SolidOf(s)->index;
+            const Box& b = index.bounds();
+            on_face = on_face && index.Closest(p).distance <= 1e-12 * (b.max - b.min).norm();
+          }
+        }
+        Eigen::Vector3d best = p;
+        if (!on_face && con.count < 3) {
+          double best_score = std::numeric_limits<double>::infinity();
+          for (int s : list) {
+            if (s < 0) break;
+            const SolidIndex& index = *SolidOf(s)->index;
+            std::optional<SurfacePoint> sp;
+            if (con.count == 0) sp = index.Closest(p);
+            else if (con.count == 1) sp = index.ClosestInPlane(p, con.axis[0], con.coord[0]);
+            else sp = index.ClosestOnLine(p, con.axis[0], con.coord[0], con.axis[1], con.coord[1]);
+            if (!sp) continue;
+            Eigen::Vector3d q = sp->point;
+            for (int k = 0; k < con.count; ++k) q[con.axis[k]] = con.coord[k];
+            // With several solids at the node, the point nearest to all of them.
+            double score = (q - p).norm() * 1e-6;
+            for (int t : list) {
+              if (t < 0) break;
+              if (t != s) score = std::max(score, SolidOf(t)->index->Closest(q).distance);
+            }
+            if (score < best_score) {
+              best_score = score;
+              best = q;
+            }
+          }
+          feature[i] = con.count > 0 && best != p;
+        }
+        target[i] = best;
+      }
+    });
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const std::uint32_t v = nodes[i];
+      LocalSize(v);
+      for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = target[i][a];
+      moved_node_[v] = 1;
+      fig_.feature_nodes += feature[i];
+      projected_[v] = node_solids.at(v)[0];
+    }
+  }
+
+  // The general method's padding: every material next to a solid face is padded along the
+  // whole connected part of its interface that the solid faces belong to (a padding sheet
+  // must be closed or end on the domain box).
+  void PadMaterials(const Incidence& inc, const std::vector<SheetFace>& solid_faces) {
+    std::map<int, std::vector<std::pair<std::uint32_t, int>>> seeds;  // material -> (hex, face)
+    for (const SheetFace& sf : solid_faces) {
+      seeds[mesh_.hex_material[sf.in_hex]].push_back({sf.in_hex, sf.in_face});
+      seeds[mesh_.hex_material[sf.out_hex]].push_back({sf.out_hex, sf.out_face});
+    }
+    const std::size_t n = mesh_.hex_count();
+    const std::vector<std::uint32_t> conn = mesh_.hexes;  // before this padding
+    std::vector<std::int32_t> material(mesh_.hex_material.begin(), mesh_.hex_material.end());
+    for (auto& [m, start] : seeds) {
+      std::unordered_set<std::uint64_t> seen_faces;
+      std::vector<std::pair<std::uint32_t, int>> list;
+      std::unordered_set<std::uint32_t> seen_nodes;
+      std::vector<std::uint32_t> queue;
+      auto add_face = [&](std::uint32_t h, int f) {
+        if (!seen_faces.insert(std::uint64_t{h} * 6 + static_cast<std::uint64_t>(f)).second) return;
+        list.push_back({h, f});
+        for (std::uint32_t v : FaceNodes(conn, h, f))
+          if (seen_nodes.insert(v).second) queue.push_back(v);
+      };
+      for (const auto& [h, f] : start) add_face(h, f);
+      while (!queue.empty()) {
+        const std::uint32_t v = queue.back();
+        queue.pop_back();
+        for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) {
+          const std::uint32_t h = *it;
+          if (material[h] != m) continue;
+          for (int f = 0; f < 6; ++f) {
+            const FaceKey q = FaceNodes(conn, h, f);
+            if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+            const std::uint32_t o = FaceNeighbour(conn, inc, h, f);
+            if (o == kNone || material[o] == m) continue;
+            add_face(h, f);
+          }
+        }
+      }
+      // Faces as they are now (earlier materials' padding left these hexes' nodes alone).
+      const int mat = m;
+      PadSide(inc, list, [&, mat](std::uint32_t h) { return h < n && material[h] == mat; });
+    }
+  }
+
+  // The quads of the hexes that changed are made anew; the others are kept.
+  void RebuildQuads(const Incidence& inc) {
+    std::vector<char> in_t(mesh_.hex_count(), 0);
+    for (std::size_t h = 0; h < mesh_.hex_count(); ++h) in_t[h] = changed_hex_[h];
+    for (std::size_t v = 0; v < mesh_.node_count(); ++v)
+      if (moved_node_[v])
+        for (const std::uint32_t* it = inc.begin(static_cast<std::uint32_t>(v)); it != inc.end(static_cast<std::uint32_t>(v)); ++it)
+          in_t[*it] = 1;
+    // Relabelled hexes' neighbours.
+    {
+      std::vector<char> mark(mesh_.node_count(), 0);
+      for (std::size_t h = 0; h < hexes_before_; ++h)
+        if (changed_hex_[h])
+          for (int c = 0; c < 8; ++c) mark[mesh_.hexes[8 * h + c]] = 1;
+      for (std::size_t v = 0; v < mesh_.node_count(); ++v)
+        if (mark[v])
+          for (const std::uint32_t* it = inc.begin(static_cast<std::uint32_t>(v)); it != inc.end(static_cast<std::uint32_t>(v)); ++it)
+            in_t[*it] = 1;
+    }
+    // Old faces of the touched hexes (as built) that two of them share or that lie on the box.
+    std::unordered_map<FaceKey, int, FaceKeyHash> old_count;
+    for (std::size_t h = 0; h < hexes_before_; ++h)
+      if (in_t[h])
+        for (int f = 0; f < 6; ++f) ++old_count[Sorted(FaceNodes(original_conn_, static_cast<std::uint32_t>(h), f))];
+    std::vector<std::uint32_t> kept_quads;
+    std::vector<std::int32_t> kept_tags;
+    for (std::size_t q = 0; q < mesh_.quad_count(); ++q) {
+      const FaceKey k = Sorted({mesh_.quads[4 * q], mesh_.quads[4 * q + 1], mesh_.quads[4 * q + 2], mesh_.quads[4 * q + 3]});
+      auto it = old_count.find(k);
+      if (it != old_count.end() && (it->second == 2 || mesh_.boundary_tags[TagIndex(mesh_.quad_tag[q])].side >= 0))
+        continue;
+      for (int c = 0; c < 4; ++c) kept_quads.push_back(mesh_.quads[4 * q + c]);
+      kept_tags.push_back(mesh_.quad_tag[q]);
+    }
+    struct Side {
+      std::uint32_t hex;
+      int face;
+    };
+    std::unordered_map<FaceKey, Side, FaceKeyHash> pending;
+    std::vector<std::pair<int, FaceKey>> side_faces;
+    std::vector<std::pair<std::pair<int, int>, FaceKey>> interface_faces;
+    const Box& dom = model_.domain.box;
+    for (std::size_t h = 0; h < mesh_.hex_count(); ++h) {
+      if (!in_t[h]) continue;
+      for (int f = 0; f < 6; ++f) {
+        const FaceKey q = FaceNodes(mesh_.hexes, static_cast<std::uint32_t>(h), f);
+        auto [it, fresh] = pending.try_emplace(Sorted(q), Side{static_cast<std::uint32_t>(h), f});
+        if (fresh) continue;
+        const Side other = it->second;
+        pending.erase(it);
+        const int ma = mesh_.hex_material[other.hex], mb = mesh_.hex_material[h];
+        if (ma == mb) continue;
+        const Side low = ma < mb ? other : Side{static_cast<std::uint32_t>(h), f};
+        interface_faces.push_back({{std::min(ma, mb), std::max(ma, mb)}, FaceNodes(mesh_.hexes, low.hex, low.face)});
+      }
+    }
+    for (const auto& [key, side] : pending) {
+      // Seen once: on the domain box, or shared with an untouched hex (its quad was kept).
+      const FaceKey q = FaceNodes(mesh_.hexes, side.hex, side.face);
+      int axis = -1;
+      double c = 0.0;
+      if (!FacePlane(mesh_.xyz, q, &axis, &c)) continue;
+      if (c == dom.min[axis]) side_faces.push_back({2 * axis, q});
+      else if (c == dom.max[axis]) side_faces.push_back({2 * axis + 1, q});
+    }
+    std::sort(side_faces.begin(), side_faces.end());
+    std::sort(interface_faces.begin(), interface_faces.end());
+    mesh_.quads = std::move(kept_quads);
+    mesh_.quad_tag = std::move(kept_tags);
+    for (const auto& [s, q] : side_faces) AddQuad(SideTag(s), q);
+    for (const auto& [pair, q] : interface_faces) AddQuad(InterfaceTag(pair.first, pair.second), q);
+    std::vector<char> present;
+    for (std::int32_t m : mesh_.hex_material) {
+      if (m >= static_cast<int>(present.size())) present.resize(m + 1, 0);
+      present[m] = 1;
+    }
+    std::vector<Region> regions;
+    for (int m = 0; m < static_cast<int>(present.size()); ++m)
+      if (present[m]) regions.push_back({m, RegionName(m)});
+    mesh_.regions = std::move(regions);
+  }
+
+  std::size_t TagIndex(int id) const {
+    for (std::size_t t = 0; t < mesh_.boundary_tags.size(); ++t)
+      if (mesh_.boundary_tags[t].id == id) return t;
+    return 0;
+  }
+
+  std::string RegionName(int m) const {
+    for (const Region& r : mesh_.regions)
+      if (r.material == m) return r.name;
+    if (m == model_.domain.material && !model_.domain.name.empty()) return model_.domain.name;
+    for (const Body& b : model_.bodies)
+      if (b.material == m && !b.name.empty()) return b.name;
+    return "material " + std::to_string(m);
+  }
+
+  int NextTagId() const {
+    int id = 0;
+    for (const BoundaryTag& t : mesh_.boundary_tags) id = std::max(id, t.id);
+    return id + 1;
+  }
+
+  int SideTag(int side) {
+    static const char* kSideName[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+    for (const BoundaryTag& t : mesh_.boundary_tags)
+      if (t.side == side) return t.id;
+    const int id = NextTagId();
+    mesh_.boundary_tags.push_back({id, kSideName[side], side, 0, 0});
+    return id;
+  }
+
+  int InterfaceTag(int a, int b) {
+    for (const BoundaryTag& t : mesh_.boundary_tags)
+      if (t.side < 0 && t.material_a == a && t.material_b == b) return t.id;
+    const int id = NextTagId();
+    mesh_.boundary_tags.push_back({id, RegionName(a) + "|" + RegionName(b), -1, a, b});
+    return id;
+  }
+
+  void AddQuad(int tag, const FaceKey& q) {
+    mesh_.quads.insert(mesh_.quads.end(), q.begin(), q.end());
+    mesh_.quad_tag.push_back(tag);
+  }
+
+  void Measure(const Incidence& inc) {
+    // Interface nodes: projected nodes that hexes of two materials share.
+    for (const auto& [v, solid] : projected_) {
+      bool two = false;
+      const std::uint32_t* b = inc.begin(v);
+      for (const std::uint32_t* it = b; it != inc.end(v) && !two; ++it) two = mesh_.hex_material[*it] != mesh_.hex_material[*b];
+      if (!two) continue;
+      ++fig_.interface_nodes;
+      const double d = SolidOf(solid)->index->Closest(Pos(mesh_.xyz, v)).distance;
+      fig_.max_distance = std::max(fig_.max_distance, d);
+      const double size = LocalSize(v);
+      if (size > 0) fig_.max_distance_relative = std::max(fig_.max_distance_relative, d / size);
+    }
+    double min_sj = 1.0;
+    for (std::size_t h = 0; h < mesh_.hex_count(); ++h) {
+      bool moved = changed_hex_[h] != 0;
+      for (int c = 0; c < 8 && !moved; ++c) moved = moved_node_[mesh_.hexes[8 * h + c]] != 0;
+      if (!moved) continue;
+      std::array<Eigen::Vector3d, 8> corners;
+      for (int c = 0; c < 8; ++c) corners[c] = Pos(mesh_.xyz, mesh_.hexes[8 * h + c]);
+      const double sj = ScaledJacobian(corners);
+      min_sj = std::min(min_sj, sj);
+      fig_.inverted_after_fit += sj <= 0.0;
+    }
+    fig_.min_sj_after_fit = min_sj;
+  }
+
+  HexMesh& mesh_;
+  const Model& model_;
+  const PreparedSolids& solids_;
+  const FitOptions& options_;
+  const RunContext& ctx_;
+  FitFigures fig_;
+  std::size_t hexes_before_ = 0, nodes_before_ = 0;
+  std::vector<double> original_xyz_;
+  std::vector<std::uint32_t> original_conn_;
+  std::unique_ptr<Incidence> original_inc_;
+  std::vector<int> owner_;
+  std::vector<std::uint32_t> source_;  // per hex: the hex as built it was made from
+  std::vector<char> changed_hex_, moved_node_;
+  std::vector<int> solid_of_face_;
+  std::vector<Extrusion> extrusion_;
+  std::unordered_map<std::uint32_t, double> local_size_;
+  std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
+};
+
+}  // namespace
+
+Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
+                                 const FitOptions& options, const RunContext& ctx) {
+  if (!(options.padding_offset > 0 && options.padding_offset < 1))
+    return InvalidArgument("fit padding offset must be in (0, 1) (got " + std::to_string(options.padding_offset) + ")");
+  if (options.smoothing_sweeps < 0)
+    return InvalidArgument("fit smoothing sweeps must be >= 0 (got " + std::to_string(options.smoothing_sweeps) + ")");
+  Fitter fitter(mesh, model, solids, options, ctx);
+  return fitter.Run();
+}
+
+}  // namespace hexmesh

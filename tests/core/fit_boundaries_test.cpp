@@ -1,0 +1,327 @@
+// Boundary fitting on curved and slanted bodies, checked by analytic geometry independent of the
+// core: every material volume against the exact one, every interface node against the true
+// surface (closed-form distances), conformity, positive Jacobians, tagged boundary quads.
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <set>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "core/pipeline.h"
+#include "core/quality.h"
+#include "mesh_checks.h"
+
+namespace hexmesh {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Distance of p from the surface of the cylinder (base, axis, radius): closed form.
+double CylinderDistance(const Cylinder& c, const Eigen::Vector3d& p) {
+  const double len = c.axis.norm();
+  const Eigen::Vector3d u = c.axis / len;
+  const double t = (p - c.base).dot(u);
+  const double r = ((p - c.base) - t * u).norm();
+  const double dr = r - c.radius;           // > 0 outside the mantle
+  const double dz = std::abs(t - 0.5 * len) - 0.5 * len;  // > 0 beyond a cap
+  if (dr <= 0 && dz <= 0) return std::min(-dr, -dz);
+  return std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
+}
+
+// Distance of a 2D point from a racetrack outline (a rounded rectangle: x0..x1, y0..y1, corner
+// radius rad), negative inside.
+double RacetrackSigned(double x0, double x1, double y0, double y1, double rad, double x, double y) {
+  const double cx = std::clamp(x, x0 + rad, x1 - rad), cy = std::clamp(y, y0 + rad, y1 - rad);
+  const double dx = std::abs(x - cx), dy = std::abs(y - cy);
+  const bool in_core = x >= x0 + rad && x <= x1 - rad && y >= y0 + rad && y <= y1 - rad;
+  if (in_core) return -(rad + std::min({x - x0 - rad, x1 - rad - x, y - y0 - rad, y1 - rad - y}));
+  return std::hypot(dx, dy) - rad;
+}
+
+// Distance from a racetrack prism (z0..z1) surface.
+double RacetrackPrismDistance(double x0, double x1, double y0, double y1, double rad, double z0, double z1,
+                              const Eigen::Vector3d& p) {
+  const double d2 = RacetrackSigned(x0, x1, y0, y1, rad, p.x(), p.y());
+  const double dz = std::abs(p.z() - 0.5 * (z0 + z1)) - 0.5 * (z1 - z0);
+  if (d2 <= 0 && dz <= 0) return std::min(-d2, -dz);
+  return std::hypot(std::max(d2, 0.0), std::max(dz, 0.0));
+}
+
+// A racetrack outline with bulge arcs (counter-clockwise): 8 points, arcs on the corners.
+Prism Racetrack(double x0, double x1, double y0, double y1, double rad, double z0, double z1) {
+  Prism p;
+  p.axis = Axis::kZ;
+  p.low = z0;
+  p.high = z1;
+  const double b = std::tan(kPi / 8);  // a quarter circle
+  p.outline = {{x0 + rad, y0}, {x1 - rad, y0}, {x1, y0 + rad}, {x1, y1 - rad},
+               {x1 - rad, y1}, {x0 + rad, y1}, {x0, y1 - rad}, {x0, y0 + rad}};
+  p.bulge = {0, b, 0, b, 0, b, 0, b};
+  return p;
+}
+
+Model Domain(double lo, double hi, double base_size) {
+  Model m;
+  m.name = "fit";
+  m.domain.box.min = Eigen::Vector3d::Constant(lo);
+  m.domain.box.max = Eigen::Vector3d::Constant(hi);
+  m.domain.material = 1;
+  m.domain.name = "air";
+  m.density.base_size = base_size;
+  return m;
+}
+
+// Mean length of the hex edges at every node.
+std::vector<double> LocalSizes(const HexMesh& mesh) {
+  std::vector<double> sum(mesh.node_count(), 0.0);
+  std::vector<int> count(mesh.node_count(), 0);
+  static const int kEdges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (const auto& e : kEdges) {
+      const std::uint32_t a = mesh.hexes[8 * h + e[0]], b = mesh.hexes[8 * h + e[1]];
+      const double l = (mesh.node(a) - mesh.node(b)).norm();
+      sum[a] += l;
+      sum[b] += l;
+      ++count[a];
+      ++count[b];
+    }
+  for (std::size_t v = 0; v < sum.size(); ++v) sum[v] = count[v] ? sum[v] / count[v] : 0.0;
+  return sum;
+}
+
+struct FitCase {
+  const char* name;
+  std::function<Model()> model;
+  int fitted_material;  // the material whose interface nodes are checked
+  // The exact volume of that material and the distance of a point from its true surface.
+  double exact_volume;
+  std::function<double(const Eigen::Vector3d&)> distance;
+  double min_sj;  // the bar the issue sets: 0.3
+};
+
+std::vector<FitCase> Cases() {
+  std::vector<FitCase> out;
+  {
+    Cylinder c;
+    c.base = {0, 0, -10};
+    c.axis = {0, 0, 20};
+    c.radius = 8;
+    out.push_back({"upright_cylinder",
+                   [c] {
+                     Model m = Domain(-20, 20, 4);
+                     m.density.bubbles.push_back({{0, 0, 0}, 14, 2});
+                     m.bodies.push_back({"iron", 2, c});
+                     return m;
+                   },
+                   2, kPi * 64 * 20, [c](const Eigen::Vector3d& p) { return CylinderDistance(c, p); }, 0.3});
+  }
+  {
+    Cylinder c;
+    c.base = {-6, -6, -9};
+    c.axis = {6, 6, 12};
+    c.radius = 5;
+    out.push_back({"tilted_cylinder",
+                   [c] {
+                     Model m = Domain(-20, 20, 4);
+                     m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
+                     m.bodies.push_back({"iron", 2, c});
+                     return m;
+                   },
+                   2, kPi * 25 * c.axis.norm(), [c](const Eigen::Vector3d& p) { return CylinderDistance(c, p); }, 0.3});
+  }
+  {
+    // A racetrack coil (TEAM 7's shape, scaled): outer outline with arcs of radius 10, an air
+    // prism with arcs of radius 5 inside it.
+    out.push_back({"racetrack_coil",
+                   [] {
+                     Model m = Domain(-10, 60, 5);
+                     m.density.bubbles.push_back({{20, 20, 10}, 30, 2});
+                     m.bodies.push_back({"coil", 3, Racetrack(0, 40, 0, 40, 10, 5, 15)});
+                     m.bodies.push_back({"air", 1, Racetrack(5, 35, 5, 35, 5, 5, 15)});
+                     return m;
+                   },
+                   3, 10 * ((1600 - (4 - kPi) * 100) - (900 - (4 - kPi) * 25)),
+                   [](const Eigen::Vector3d& p) {
+                     return std::min(RacetrackPrismDistance(0, 40, 0, 40, 10, 5, 15, p),
+                                     RacetrackPrismDistance(5, 35, 5, 35, 5, 5, 15, p));
+                   },
+                   0.3});
+  }
+  {
+    // A wedge pole tip: a prism (axis Y) whose outline has a slanted edge.
+    out.push_back({"wedge",
+                   [] {
+                     Model m = Domain(0, 40, 4);
+                     m.density.bubbles.push_back({{20, 20, 20}, 20, 2});
+                     Prism p;
+                     p.axis = Axis::kY;
+                     p.low = 10;
+                     p.high = 30;
+                     // (u, v) = (z, x): a trapezoid, narrower at the top.
+                     p.outline = {{8, 8}, {24, 14}, {24, 26}, {8, 32}};  // counter-clockwise
+                     m.bodies.push_back({"iron", 2, p});
+                     return m;
+                   },
+                   2, 20 * 0.5 * (24 + 12) * 16,
+                   [](const Eigen::Vector3d& p) {
+                     // Signed distances to the four side planes and the two caps of the wedge.
+                     auto plane = [&](Eigen::Vector2d a, Eigen::Vector2d b) {  // (z, x) edge a->b, inside on the left
+                       const Eigen::Vector2d d = (b - a).normalized(), q(p.z() - a.x(), p.x() - a.y());
+                       return -(d.x() * q.y() - d.y() * q.x());
+                     };
+                     std::vector<double> s = {plane({8, 8}, {24, 14}), plane({24, 14}, {24, 26}), plane({24, 26}, {8, 32}),
+                                              plane({8, 32}, {8, 8}), 10 - p.y(), p.y() - 30};
+                     double inside = -1e300;
+                     for (double v : s) inside = std::max(inside, v);
+                     if (inside <= 0) return -inside;
+                     return inside;  // only used on nodes near the surface: good enough outside
+                   },
+                   0.3});
+  }
+  {
+    // A closed triangle surface: an octahedron (|x| + |y| + |z| <= 12).
+    out.push_back({"octahedron_surface",
+                   [] {
+                     Model m = Domain(-16, 16, 4);
+                     m.density.bubbles.push_back({{0, 0, 0}, 14, 2});
+                     SurfaceSolid s;
+                     s.source = "inline octahedron";
+                     const double r = 12;
+                     const Eigen::Vector3d v[6] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
+                     for (const auto& p : v) s.surface.add_vertex(p);
+                     const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+                     for (const auto& t : tri) s.surface.add_triangle(t[0], t[1], t[2]);
+                     m.bodies.push_back({"iron", 2, s});
+                     return m;
+                   },
+                   2, 4.0 / 3.0 * 12 * 12 * 12,
+                   [](const Eigen::Vector3d& p) { return std::abs(p.cwiseAbs().sum() - 12) / std::sqrt(3.0); }, 0.3});
+  }
+  return out;
+}
+
+class FitBoundariesCase : public ::testing::TestWithParam<FitCase> {};
+
+TEST_P(FitBoundariesCase, MeetsTheIssueBars) {
+  const FitCase& c = GetParam();
+  const Model m = c.model();
+  const auto r = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const HexMesh& mesh = r->mesh;
+  EXPECT_EQ(testing::CheckConformity(mesh, m.domain.box), "");
+  // Positive Jacobians and the scaled-Jacobian bar, recomputed here.
+  double min_sj = 1.0;
+  for (double sj : ScaledJacobians(mesh)) min_sj = std::min(min_sj, sj);
+  EXPECT_GE(min_sj, c.min_sj) << c.name;
+  EXPECT_NEAR(min_sj, r->quality.scaled_jacobian.min, 1e-12);
+  // Volumes: the fitted material within 0.5 % of the exact volume; all materials add up to the
+  // domain (no gaps, no overlaps).
+  const auto vol = testing::MeshMaterialVolumes(mesh);
+  EXPECT_NEAR(vol.at(c.fitted_material), c.exact_volume, 0.005 * c.exact_volume) << c.name;
+  double total = 0;
+  for (const auto& [mat, v] : vol) total += v;
+  EXPECT_NEAR(total, (m.domain.box.max - m.domain.box.min).prod(), 1e-9 * total);
+  // The report's volume error agrees with the independent one.
+  bool reported = false;
+  for (const MaterialVolumeError& e : r->fit.volumes)
+    if (e.material == c.fitted_material) {
+      reported = true;
+      EXPECT_TRUE(e.exact_known);
+      EXPECT_NEAR(e.exact_volume, c.exact_volume, 1e-3 * c.exact_volume);
+      EXPECT_NEAR(e.mesh_volume, vol.at(c.fitted_material), 1e-9 * e.mesh_volume);
+    }
+  EXPECT_TRUE(reported);
+  // Interface nodes (shared by a hex of the fitted material and one of another) lie on the true
+  // surface within 1 % of the local size.
+  std::vector<char> in_mat(mesh.node_count(), 0), in_other(mesh.node_count(), 0);
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (int k = 0; k < 8; ++k) (mesh.hex_material[h] == c.fitted_material ? in_mat : in_other)[mesh.hexes[8 * h + k]] = 1;
+  const std::vector<double> size = LocalSizes(mesh);
+  double worst = 0;
+  std::size_t interface_nodes = 0;
+  for (std::size_t v = 0; v < mesh.node_count(); ++v) {
+    if (!in_mat[v] || !in_other[v]) continue;
+    const Eigen::Vector3d p = mesh.node(v);
+    bool on_domain = false;
+    for (int a = 0; a < 3; ++a) on_domain |= p[a] == m.domain.box.min[a] || p[a] == m.domain.box.max[a];
+    if (on_domain) continue;
+    ++interface_nodes;
+    worst = std::max(worst, c.distance(p) / size[v]);
+  }
+  EXPECT_GT(interface_nodes, 50u);
+  EXPECT_LE(worst, 0.01) << c.name;
+  EXPECT_LE(r->fit.max_distance_relative, 0.01);
+  EXPECT_GT(r->fit.interface_nodes, 0u);
+  EXPECT_GT(r->fit.padding_hexes, 0u);
+  // Every interface quad's nodes are interface nodes; the tags name both materials.
+  for (std::size_t q = 0; q < mesh.quad_count(); ++q) {
+    const int tag = mesh.quad_tag[q];
+    const auto t = std::find_if(mesh.boundary_tags.begin(), mesh.boundary_tags.end(),
+                                [&](const BoundaryTag& b) { return b.id == tag; });
+    ASSERT_NE(t, mesh.boundary_tags.end());
+    if (t->side >= 0 || (t->material_a != c.fitted_material && t->material_b != c.fitted_material)) continue;
+    for (int k = 0; k < 4; ++k) {
+      const std::uint32_t v = mesh.quads[4 * q + k];
+      EXPECT_TRUE(in_mat[v] && in_other[v]) << "quad " << q;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, FitBoundariesCase, ::testing::ValuesIn(Cases()),
+                         [](const ::testing::TestParamInfo<FitCase>& i) { return std::string(i.param.name); });
+
+TEST(FitBoundaries, RectilinearModelsAreLeftBitIdentical) {
+  const Model m = testing::ECoreModel(false);
+  GenerateOptions opt;
+  opt.improve.mode = ImproveMode::kOff;
+  const auto r = GenerateMesh(m, opt, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->fit.solids, 0u);
+  HexMesh copy = r->mesh;
+  auto fit = FitBoundaries(copy, m, r->recognition.solids, {}, {});
+  ASSERT_TRUE(fit.ok());
+  EXPECT_EQ(copy.xyz, r->mesh.xyz);
+  EXPECT_EQ(copy.hexes, r->mesh.hexes);
+  EXPECT_EQ(copy.quads, r->mesh.quads);
+}
+
+TEST(FitBoundaries, BadSurfacesAreRejectedNamingTheBody) {
+  Model m = Domain(-16, 16, 4);
+  SurfaceSolid s;
+  s.source = "inline tetrahedron";
+  s.surface.add_vertex(0, 0, 0);
+  s.surface.add_vertex(5, 0, 0);
+  s.surface.add_vertex(0, 5, 0);
+  s.surface.add_vertex(0, 0, 5);
+  s.surface.add_triangle(0, 2, 1);
+  s.surface.add_triangle(0, 1, 3);
+  s.surface.add_triangle(1, 2, 3);  // one face missing: open
+  m.bodies.push_back({"iron", 2, s});
+  const auto r = GenerateMesh(m, {}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(r.error().message.find("bodies[0] (iron)"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("open edge"), std::string::npos) << r.error().message;
+}
+
+TEST(FitBoundaries, AnInwardSurfaceIsTurnedAndMeshed) {
+  Model m = Domain(-16, 16, 4);
+  SurfaceSolid s;
+  const double r = 10;
+  const Eigen::Vector3d v[6] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
+  for (const auto& p : v) s.surface.add_vertex(p);
+  const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (const auto& t : tri) s.surface.add_triangle(t[0], t[2], t[1]);  // inward
+  m.bodies.push_back({"iron", 2, s});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  ASSERT_TRUE(out->recognition.solids.by_body[0]);
+  EXPECT_TRUE(out->recognition.solids.by_body[0]->report.flipped);
+  EXPECT_NEAR(testing::MeshMaterialVolumes(out->mesh).at(2), 4.0 / 3.0 * r * r * r, 0.005 * 4.0 / 3.0 * r * r * r);
+}
+
+}  // namespace
+}  // namespace hexmesh
