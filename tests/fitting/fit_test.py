@@ -308,7 +308,8 @@ def bad_inputs(c):
     v, t = cube((10, 10, 10), (30, 30, 30))
     nan_v = [list(p) for p in v]
     nan_v[6][2] = "NaN"
-    huge_v = [[x * 1e12 for x in p] for p in v]
+    # a cube reaching 1e12 out of the domain (it overlaps the domain: only the size is wrong)
+    huge_v, _ = cube((10, 10, 10), (1e12, 30, 30))
     stl = binary_stl(v, t)
     stl_nan = binary_stl([[float("nan") if (i, k) == (6, 2) else x for k, x in enumerate(p)]
                           for i, p in enumerate(v)], t)
@@ -324,9 +325,9 @@ def bad_inputs(c):
         "nan_stl": (small_model(file_body("stl", "nan.stl")), {"nan.stl": stl_nan},
                     [r"(?i)nan|finite", r"nan\.stl"]),
         "huge": (small_model({"surface": surface(huge_v, t)}), {},
-                 [r"bodies\[0\]", r"(?i)huge|too large|large|outside|range|magnitude|exceed|finite"]),
+                 [r"bodies\[0\]", r"(?i)beyond|bound|huge|too large|magnitude|exceed"]),
         "huge_cylinder": (small_model({"cylinder": {"base": pt(20, 20, 5), "axis": pt(0, 0, 30), "radius": 1e12}}), {},
-                          [r"bodies\[0\]", r"(?i)huge|too large|large|outside|range|magnitude|exceed|radius"]),
+                          [r"bodies\[0\]", r"(?i)beyond|bound|huge|too large|magnitude|exceed"]),
         "dxf_no_entities": (small_model(file_body("dxf", "empty_layer.dxf", layer="COIL")), {"empty_layer.dxf": None},
                             [r"(?i)no supported|nothing|no (body|bodies|solid)", r"(?i)LINE|TEXT|CIRCLE"]),
         "truncated_stl": (small_model(file_body("stl", "cut.stl")), {"cut.stl": stl[:84 + 50 * 5 + 17]},
@@ -368,15 +369,17 @@ def case_inverted_surface(c):
     """An inward cube surface: turned, reported, and meshed exactly (its faces are axis
     planes, so its volume is exact)."""
     v, t = cube((10, 10, 10), (30, 30, 30), inward=True)
-    path = c.write_json("inverted.json", small_model({"surface": surface(v, t)}, "inverted cube"))
+    path = c.write_json("inverted.json", small_model({"surface": surface(v, t)}, "cube, triangles clockwise"))
     msh, stats = c.path("inverted.msh"), c.path("inverted.stats.json")
     r = c.run(["mesh", path, "--local", "-o", msh, "--stats-json", stats])
     if not c.check(r.returncode == 0, f"exit {r.returncode}, expected 0: {r.stderr.strip()}"):
         return
     s = json.load(open(stats))
-    said = " ".join(s.get("warnings", [])) + " " + r.stderr + " " + r.stdout
+    said = " ".join(s.get("warnings", []))
     c.check(re.search(r"(?i)(flip|invert|turn|inward|reorient|revers)", said) is not None,
-            f"the turned surface is not reported: warnings {s.get('warnings')}")
+            f"the turned surface is not reported in the report's warnings: {s.get('warnings')}")
+    c.check(re.search(r"(?i)(flip|invert|turn|inward|reorient|revers)", r.stdout.split("warnings", 1)[-1])
+            is not None, f"the turned surface is not in the table's warnings: {r.stdout.strip()[-800:]!r}")
     c.check(re.search(r"bodies\[0\]|iron", said) is not None, f"the report does not name the body: {s.get('warnings')}")
     spec = c.write_json("inverted.fit.json", {"surfaces": [{"kind": "box", "min": pt(10, 10, 10), "max": pt(30, 30, 30)}],
                                               "volumes": {"1": 40 ** 3 - 20 ** 3, "2": 20 ** 3},
