@@ -1,13 +1,13 @@
 // SolidIndex: see core/solid_index.h.
 //
-// Three acceleration structures, all uniform grids with triangles (or segments) listed in
-// every cell their bounding box overlaps (CSR arrays):
-//   - a 2D grid over xy of the triangles whose xy projection has nonzero area (Contains);
-//   - a 3D grid over the bounds (Closest), searched ring by ring around the query's cell
-//     until the best distance is no larger than the distance to the unvisited cells;
+// Acceleration structures:
+//   - a 2D uniform grid over xy of the triangles whose xy projection has nonzero area, each
+//     listed in every cell its projected bounding box overlaps (Contains);
+//   - a bounding volume hierarchy over the triangles (Closest), searched nearer child first;
 //   - per axis plane x[axis] = c asked for, the cut of the surface with it (segments) and a
-//     2D grid over them, built on first use and cached under a mutex (ClosestInPlane,
-//     ClosestOnLine).
+//     2D grid over them, searched ring by ring around the query's cell until the best distance
+//     is no larger than the distance to the unvisited cells; built on first use and cached
+//     under a mutex (ClosestInPlane, ClosestOnLine).
 // Cell indices come from one monotone function of the coordinate (clamped floor of
 // (x - origin) * inverse cell size), so a point inside a closed bounding box always maps to a
 // cell the box was listed in: the grids never miss a candidate through rounding.
@@ -216,7 +216,16 @@ struct Grid {
     for (int k = 0; k < D; ++k) max_r = std::max({max_r, c0[k], n[k] - 1 - c0[k]});
     const int r0 = empty_distance.empty() ? 0 : empty_distance[Index(c0)];
     for (int r = r0; r <= max_r; ++r) {
-      const auto visit_cell = [&](std::size_t ci, const std::array<int, D>&) {
+      const auto visit_cell = [&](std::size_t ci, const std::array<int, D>& cc) {
+        if (start[ci] == start[ci + 1]) return;
+        Vec clo, chi;
+        for (int k = 0; k < D; ++k) {
+          clo[k] = lo[k] + cc[k] * h;
+          chi[k] = clo[k] + h;
+        }
+        // A cell no nearer than the best so far holds nothing better (with a margin for the
+        // rounding of the cell's corners).
+        if (BoxDist2<D>(p, clo, chi) * (1 - 1e-9) > best2()) return;
         for (std::uint32_t j = start[ci]; j < start[ci + 1]; ++j) visit(items[j]);
       };
       if (r == 0) {
@@ -263,27 +272,93 @@ struct Grid {
   }
 };
 
-// Conservative triangle / cube overlap (separating axes: the box's, the triangle's normal and
-// the 9 edge cross products) for the cube of centre c and half size hs (inflated by the
-// caller against rounding).
-bool TriangleTouchesCube(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                         const Eigen::Vector3d& centre, double hs) {
-  const Eigen::Vector3d v[3] = {a - centre, b - centre, c - centre};
-  const Eigen::Vector3d e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
-  const auto separated = [&](const Eigen::Vector3d& l) {
-    const double p0 = v[0].dot(l), p1 = v[1].dot(l), p2 = v[2].dot(l);
-    const double r = hs * l.cwiseAbs().sum() * (1 + 1e-9);
-    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+// A bounding volume hierarchy over the triangles for Closest: median splits on the longest
+// axis of the centroids' box, leaves of at most 4 triangles; queries descend nearer child
+// first and prune boxes no nearer than the best so far.
+struct Bvh {
+  struct Node {
+    Eigen::Vector3d lo, hi;
+    std::uint32_t first = 0, count = 0;  // leaf: items[first, first + count)
+    std::uint32_t left = 0, right = 0;   // inner (count == 0): child nodes
   };
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector3d l = Eigen::Vector3d::Unit(i).cross(e[j]);
-      if (l.squaredNorm() > 0 && separated(l)) return false;
+  std::vector<Node> nodes;
+  std::vector<std::uint32_t> items;
+
+  void Build(const std::vector<Eigen::Vector3d>& tlo, const std::vector<Eigen::Vector3d>& thi) {
+    const std::size_t n = tlo.size();
+    items.resize(n);
+    for (std::size_t i = 0; i < n; ++i) items[i] = static_cast<std::uint32_t>(i);
+    nodes.clear();
+    if (n == 0) return;
+    nodes.reserve(2 * n / 4 + 2);
+    struct Task {
+      std::uint32_t node, first, count;
+    };
+    std::vector<Task> stack;
+    nodes.emplace_back();
+    stack.push_back({0, 0, static_cast<std::uint32_t>(n)});
+    while (!stack.empty()) {
+      const Task t = stack.back();
+      stack.pop_back();
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf), hi = Eigen::Vector3d::Constant(-kInf);
+      Eigen::Vector3d clo = lo, chi = hi;
+      for (std::uint32_t i = t.first; i < t.first + t.count; ++i) {
+        lo = lo.cwiseMin(tlo[items[i]]);
+        hi = hi.cwiseMax(thi[items[i]]);
+        const Eigen::Vector3d c = 0.5 * (tlo[items[i]] + thi[items[i]]);
+        clo = clo.cwiseMin(c);
+        chi = chi.cwiseMax(c);
+      }
+      nodes[t.node].lo = lo;
+      nodes[t.node].hi = hi;
+      if (t.count <= 4) {
+        nodes[t.node].first = t.first;
+        nodes[t.node].count = t.count;
+        continue;
+      }
+      int axis = 0;
+      (chi - clo).maxCoeff(&axis);
+      const std::uint32_t half = t.count / 2;
+      std::nth_element(items.begin() + t.first, items.begin() + t.first + half, items.begin() + t.first + t.count,
+                       [&](std::uint32_t a, std::uint32_t b) {
+                         return tlo[a][axis] + thi[a][axis] < tlo[b][axis] + thi[b][axis];
+                       });
+      const auto left = static_cast<std::uint32_t>(nodes.size());
+      nodes.emplace_back();
+      nodes.emplace_back();
+      nodes[t.node].left = left;
+      nodes[t.node].right = left + 1;
+      stack.push_back({left, t.first, half});
+      stack.push_back({left + 1, t.first + half, t.count - half});
     }
-  const Eigen::Vector3d nrm = e[0].cross(e[1]);
-  if (nrm.squaredNorm() > 0 && separated(nrm)) return false;
-  return true;  // the bounding boxes overlap (the caller's cell range)
-}
+  }
+  // visit(item) for the items of every leaf whose box is nearer than best2().
+  template <class Visit, class Best>
+  void Search(const Eigen::Vector3d& p, const Visit& visit, const Best& best2) const {
+    if (nodes.empty()) return;
+    std::uint32_t stack[128];  // median splits: depth <= log2(n), one pending sibling per level
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& nd = nodes[stack[--top]];
+      if (BoxDist2<3>(p, nd.lo, nd.hi) >= best2()) continue;
+      if (nd.count > 0) {
+        for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) visit(items[i]);
+        continue;
+      }
+      const double dl = BoxDist2<3>(p, nodes[nd.left].lo, nodes[nd.left].hi);
+      const double dr = BoxDist2<3>(p, nodes[nd.right].lo, nodes[nd.right].hi);
+      // Push the farther child first so the nearer one is searched first.
+      if (dl < dr) {
+        stack[top++] = nd.right;
+        stack[top++] = nd.left;
+      } else {
+        stack[top++] = nd.left;
+        stack[top++] = nd.right;
+      }
+    }
+  }
+};
 
 // One triangle for the inside test: its vertices, the sign of its xy projection's
 // orientation (never 0: zero-area projections are left out) and its top z.
@@ -326,7 +401,7 @@ struct SolidIndex::Impl {
   std::vector<double> tri_area;
   std::vector<RayTriangle> ray;  // the triangles with a nonzero xy projection
   Grid<2> ray_grid;
-  Grid<3> grid;
+  Bvh bvh;
 
   mutable std::mutex cut_mutex;
   mutable std::map<std::pair<int, double>, std::shared_ptr<const Cut>> cuts;
@@ -394,22 +469,13 @@ SolidIndex::SolidIndex(TriangleSurface surface) : impl_(std::make_unique<Impl>()
     blo = Eigen::Vector2d(std::min({r.a[0], r.b[0], r.c[0]}), std::min({r.a[1], r.b[1], r.c[1]}));
     bhi = Eigen::Vector2d(std::max({r.a[0], r.b[0], r.c[0]}), std::max({r.a[1], r.b[1], r.c[1]}));
   });
-  // 3D: a surface crosses ~ (cells)^(2/3) cells; about 2 cells per triangle keeps a few
-  // triangles per occupied cell.
-  m.grid.Size(lo, hi, nt, 2.0);
-  const Grid<3>& g3 = m.grid;
-  const double hs = 0.5 * g3.h * (1 + 1e-6) + 1e-12 * (hi - lo).norm();
-  m.grid.Fill(
-      nt,
-      [&](std::size_t t, Eigen::Vector3d& blo, Eigen::Vector3d& bhi) {
-        const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
-        blo = a.cwiseMin(b).cwiseMin(c);
-        bhi = a.cwiseMax(b).cwiseMax(c);
-      },
-      [&](std::size_t t, const std::array<int, 3>& cc) {
-        const Eigen::Vector3d centre = g3.lo + g3.h * Eigen::Vector3d(cc[0] + 0.5, cc[1] + 0.5, cc[2] + 0.5);
-        return TriangleTouchesCube(m.V(t, 0), m.V(t, 1), m.V(t, 2), centre, hs);
-      });
+  std::vector<Eigen::Vector3d> tlo(nt), thi(nt);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
+    tlo[t] = a.cwiseMin(b).cwiseMin(c);
+    thi[t] = a.cwiseMax(b).cwiseMax(c);
+  }
+  m.bvh.Build(tlo, thi);
 }
 
 SolidIndex::~SolidIndex() = default;
@@ -453,7 +519,7 @@ SurfacePoint SolidIndex::Closest(const Eigen::Vector3d& p) const {
   if (m.tri.empty()) return best;
   std::uint32_t best_t = 0;
   Eigen::Vector3d best_q = Eigen::Vector3d::Zero();
-  m.grid.Search(
+  m.bvh.Search(
       p,
       [&](std::uint32_t t) {
         const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
