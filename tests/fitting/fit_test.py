@@ -176,7 +176,12 @@ def case_team7_dxf(c):
     print(r.stdout.strip(), r.stderr.strip(), flush=True)
     if not c.check(r.returncode == 0, f"make_team7_dxf.py failed: {r.stderr}"):
         return
-    s = mesh_and_verify(c, c.path("team7_dxf.json"), {"surfaces": team7_surfaces(), "volumes": team7_volumes()})
+    # hexmesh's DXF reader turns the bulge arcs into chords within 0.01 mm, and its report
+    # measures distances and takes exact volumes from those (6e-5 below the analytic coil):
+    # the report is compared more loosely here, the files against the true arcs.
+    s = mesh_and_verify(c, c.path("team7_dxf.json"),
+                        {"surfaces": team7_surfaces(), "volumes": team7_volumes(),
+                         "statsExactTolerance": 1.5e-4, "statsDistanceTolerance": 0.005})
     if s:
         team7_density(c, s)
 

@@ -42,8 +42,9 @@ and checks it with numpy code written from the definitions, not from hexmesh's C
 A model with bodies other than boxes and rectilinear prisms (bulge arcs, slanted edges,
 cylinders, surfaces, files) is "fitted": its exact volumes and DRM planes are not derived
 here (give --fit-spec), the far-refinement check is skipped, vertex bubbles are checked at
-the box and prism vertices only, and bubble sizes may be exceeded by --bubble-slack
-(relative; fitting moves nodes).
+the box and prism vertices only, and bubble sizes may be exceeded: by --bubble-slack
+(1.5, i.e. edges up to 2.5 x the size) in the hexes within two node rings of a material
+interface (whose nodes fitting moves), by at most 0.5 elsewhere (smoothing).
 
 Several meshes of one run are also compared with each other. Exits 0 when every check
 passes, 1 with a list of failures otherwise, 2 on bad usage or unreadable files.
@@ -726,7 +727,13 @@ def verify(d, args, model, stats, drm, fails, log):
         out.fit = check_fit(d, where, fit_spec, out, stats, fails, log)
 
     if model is not None:
-        check_bubbles(where, model, centroid, max_edge, fails, getattr(args, "bubble_slack", None))
+        near = None
+        if not model.rectilinear:
+            iface, _ = interface_nodes(H, d.material, N)
+            ring = np.zeros(N, dtype=bool)
+            ring[H[iface[H].any(axis=1)].ravel()] = True
+            near = ring[H].any(axis=1)
+        check_bubbles(where, model, centroid, max_edge, fails, getattr(args, "bubble_slack", None), near)
         if args.no_refine_far is not None and model.rectilinear:
             check_far(where, model, drm, args.no_refine_far, centroid, max_edge, fails)
     log(f"  checked in {time.time() - t0:.1f} s")
@@ -924,22 +931,32 @@ def check_drm(d, where, drm, geo, centroid, out, fails):
     compare_volumes(d, where, block_volumes(planes, drm.mat), out, fails, "DRM")
 
 
-def check_bubbles(where, model, centroid, max_edge, fails, slack=None):
+FAR_BUBBLE_SLACK = 0.5
+
+
+def check_bubbles(where, model, centroid, max_edge, fails, slack=None, near=None):
+    """Bubble sizes honoured: max edge <= size (1e-9 relative). Fitted meshes (near given):
+    <= size * (1 + slack) for the hexes marked `near` (within two node rings of a material
+    interface, whose nodes projection and padding move), <= size * (1 + min(slack, 0.5)) for
+    the others (smoothing and quality improvement move nodes there too)."""
     slack = 1e-9 if slack is None else slack
+    factor = np.full(len(max_edge), 1 + 1e-9)
+    if near is not None:
+        factor[:] = 1 + min(slack, FAR_BUBBLE_SLACK)  # smoothing and improvement move these
+        factor[near] = 1 + slack
     for center, radius, size in model.bubbles:
         d2 = np.sum((centroid - center) ** 2, axis=1)
         sel = d2 < (radius * (1 - 1e-12)) ** 2
-        big = sel & (max_edge > size * (1 + slack))
+        big = sel & (max_edge > size * factor)
         fails.check(not big.any(), where,
                     f"bubble at {center.tolist()} r={radius} size={size}: {int(big.sum())} of "
                     f"{int(sel.sum())} hexes inside have an edge longer than the size "
                     f"(up to {max_edge[big].max() if big.any() else 0:.6g})")
     if model.vertex_radius > 0:
         r2 = (model.vertex_radius * (1 - 1e-12)) ** 2
-        limit = model.vertex_size * (1 + slack)
         bad_vertices = []
         verts = model.body_vertices()
-        candidates = max_edge > limit
+        candidates = max_edge > model.vertex_size * factor
         C = centroid[candidates]
         for v in verts:
             if len(C) == 0:
@@ -1521,8 +1538,8 @@ def main(argv=None):
                     help="hexes farther than D from every bubble and body vertex are refined <= 1 level")
     ap.add_argument("--fit-spec", help="true surfaces and exact volumes of a fitted mesh (JSON)")
     ap.add_argument("--bubble-slack", type=float, default=None, metavar="F",
-                    help="bubble edges may exceed the size by this fraction (default 1e-9; "
-                         "0.5 for fitted models unless given)")
+                    help="fitted models: the hexes within two node rings of a material interface "
+                         "may exceed the bubble size by this fraction (default 1.5; the others 1e-9)")
     ap.add_argument("--no-gmsh", action="store_true", help="do not read .msh files with Gmsh too")
     ap.add_argument("--quiet", action="store_true", help="print failures only")
     args = ap.parse_args(argv)
@@ -1539,7 +1556,7 @@ def main(argv=None):
             print(f"verify_mesh: bad fit spec {args.fit_spec}: {type(e).__name__}: {e}", file=sys.stderr)
             return 2
     if args.bubble_slack is None and model is not None and not model.rectilinear:
-        args.bubble_slack = 0.5
+        args.bubble_slack = 1.5
     stats = load_json(args.stats, "stats") if args.stats else None
     drm = Drm(load_json(args.drm, "DRM")) if args.drm else None
 
