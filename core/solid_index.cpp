@@ -401,7 +401,8 @@ struct SolidIndex::Impl {
   std::vector<double> tri_area;
   std::vector<RayTriangle> ray;  // the triangles with a nonzero xy projection
   Grid<2> ray_grid;
-  Bvh bvh;
+  Bvh bvh;                                    // over pieces of the triangles
+  std::vector<std::uint32_t> piece_triangle;  // the triangle of each piece
 
   mutable std::mutex cut_mutex;
   mutable std::map<std::pair<int, double>, std::shared_ptr<const Cut>> cuts;
@@ -469,11 +470,76 @@ SolidIndex::SolidIndex(TriangleSurface surface) : impl_(std::make_unique<Impl>()
     blo = Eigen::Vector2d(std::min({r.a[0], r.b[0], r.c[0]}), std::min({r.a[1], r.b[1], r.c[1]}));
     bhi = Eigen::Vector2d(std::max({r.a[0], r.b[0], r.c[0]}), std::max({r.a[1], r.b[1], r.c[1]}));
   });
-  std::vector<Eigen::Vector3d> tlo(nt), thi(nt);
-  for (std::size_t t = 0; t < nt; ++t) {
-    const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
-    tlo[t] = a.cwiseMin(b).cwiseMin(c);
-    thi[t] = a.cwiseMax(b).cwiseMax(c);
+  // The hierarchy's items are pieces of triangles: a long triangle (the slivers of a
+  // tessellated cylinder's wall) is cut into slabs across its longest edge, each with the
+  // bounding box of its part, so a query near it meets a few small boxes instead of one box
+  // that spans the whole sliver's diagonal. Pieces name their triangle (m.piece_triangle).
+  std::vector<Eigen::Vector3d> tlo, thi;
+  {
+    std::vector<double> edges;
+    edges.reserve(nt);
+    for (std::size_t t = 0; t < nt; ++t)
+      edges.push_back(std::max({(m.V(t, 1) - m.V(t, 0)).norm(), (m.V(t, 2) - m.V(t, 1)).norm(),
+                                (m.V(t, 0) - m.V(t, 2)).norm()}));
+    const double diag = (hi - lo).norm();
+    // Pieces of about the size of a well-shaped triangle of the same mean area, at most ~8
+    // pieces per triangle overall.
+    double size = std::max(2.0 * std::sqrt(m.area / std::max<std::size_t>(nt, 1)), 1e-6 * diag);
+    for (;;) {
+      double pieces = 0;
+      for (double e : edges) pieces += std::min(64.0, std::ceil(e / size));
+      if (pieces <= 8.0 * static_cast<double>(nt) + 64 || !(size < diag)) break;
+      size *= 1.5;
+    }
+    const double pad = 1e-12 * diag;
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Eigen::Vector3d q[3] = {m.V(t, 0), m.V(t, 1), m.V(t, 2)};
+      const int k = std::max(1, static_cast<int>(std::min(64.0, std::ceil(edges[t] / size))));
+      if (k == 1 || !(edges[t] > 0)) {
+        tlo.push_back(q[0].cwiseMin(q[1]).cwiseMin(q[2]));
+        thi.push_back(q[0].cwiseMax(q[1]).cwiseMax(q[2]));
+        m.piece_triangle.push_back(static_cast<std::uint32_t>(t));
+        continue;
+      }
+      int e0 = 0;  // the longest edge q[e0] -> q[e0 + 1]
+      for (int e = 1; e < 3; ++e)
+        if ((q[(e + 1) % 3] - q[e]).norm() > (q[(e0 + 1) % 3] - q[e0]).norm()) e0 = e;
+      const Eigen::Vector3d d = (q[(e0 + 1) % 3] - q[e0]).normalized();
+      const double s0 = std::min({d.dot(q[0]), d.dot(q[1]), d.dot(q[2])});
+      const double s1 = std::max({d.dot(q[0]), d.dot(q[1]), d.dot(q[2])});
+      for (int i = 0; i < k; ++i) {
+        const double a0 = i == 0 ? -kInf : s0 + (s1 - s0) * i / k;
+        const double a1 = i == k - 1 ? kInf : s0 + (s1 - s0) * (i + 1) / k;
+        // The triangle clipped to a0 <= d.x <= a1 (Sutherland-Hodgman on two planes).
+        std::vector<Eigen::Vector3d> poly(q, q + 3), next;
+        for (int side = 0; side < 2; ++side) {
+          const double lim = side == 0 ? a0 : a1;
+          const auto keep = [&](const Eigen::Vector3d& x) { return side == 0 ? d.dot(x) >= lim : d.dot(x) <= lim; };
+          next.clear();
+          for (std::size_t j = 0; j < poly.size(); ++j) {
+            const Eigen::Vector3d& x = poly[j];
+            const Eigen::Vector3d& y = poly[(j + 1) % poly.size()];
+            if (keep(x)) next.push_back(x);
+            if (keep(x) != keep(y)) {
+              const double tx = d.dot(x), ty = d.dot(y);
+              next.push_back(x + (y - x) * ((lim - tx) / (ty - tx)));
+            }
+          }
+          poly.swap(next);
+        }
+        if (poly.empty()) continue;
+        Eigen::Vector3d plo = poly[0], phi = poly[0];
+        for (const auto& x : poly) {
+          plo = plo.cwiseMin(x);
+          phi = phi.cwiseMax(x);
+        }
+        // Never beyond the triangle's own box; padded against the rounding of the clipping.
+        const Eigen::Vector3d blo = q[0].cwiseMin(q[1]).cwiseMin(q[2]), bhi = q[0].cwiseMax(q[1]).cwiseMax(q[2]);
+        tlo.push_back((plo - Eigen::Vector3d::Constant(pad)).cwiseMax(blo));
+        thi.push_back((phi + Eigen::Vector3d::Constant(pad)).cwiseMin(bhi));
+        m.piece_triangle.push_back(static_cast<std::uint32_t>(t));
+      }
+    }
   }
   m.bvh.Build(tlo, thi);
 }
@@ -521,7 +587,9 @@ SurfacePoint SolidIndex::Closest(const Eigen::Vector3d& p) const {
   Eigen::Vector3d best_q = Eigen::Vector3d::Zero();
   m.bvh.Search(
       p,
-      [&](std::uint32_t t) {
+      [&](std::uint32_t piece) {
+        const std::uint32_t t = m.piece_triangle[piece];
+        if (t == best_t && best2 < kInf) return;  // another piece of the best triangle
         const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
         if (BoxDist2<3>(p, a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)) >= best2) return;
         const Eigen::Vector3d q = ClosestOnTriangle(p, a, b, c);

@@ -610,36 +610,46 @@ TEST(SolidIndex, DISABLED_Timing) {
   const auto seconds = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
   TessellateOptions opt;
   opt.chord_tolerance = 1e-9;
-  opt.max_segments = 2500;  // 10,000 triangles
-  for (int segments : {2500, 5000}) {
+  std::vector<std::pair<std::string, TriangleSurface>> cases = {{"sphere", Octahedron(5, true)}};
+  for (int segments : {2500, 5000}) {  // 10,000 and 20,000 triangles, walls of 1:800 slivers
     opt.max_segments = segments;
-    auto t = TessellateCylinder({{0, 0, 0}, {0.3, 0.2, 1.0}, 0.5}, opt);
-    ASSERT_TRUE(t.ok());
+    cases.push_back({"oblique cylinder", Tessellated(TessellateCylinder({{0, 0, 0}, {0.3, 0.2, 1.0}, 0.5}, opt))});
+  }
+  for (const auto& [name, surface] : cases) {
     auto start = Clock::now();
-    const SolidIndex index(t->surface);
+    const SolidIndex index(surface);
     const double build = seconds(start);
     std::mt19937_64 rng(1);
     std::uniform_real_distribution<double> u(-0.1, 1.1);
     const Eigen::Vector3d lo = index.bounds().min, ext = index.bounds().max - lo;
-    std::vector<Eigen::Vector3d> pts(1'000'000);
+    std::vector<Eigen::Vector3d> pts(1'000'000), near(100'000);
     for (auto& p : pts) p = lo + Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(ext);
+    for (std::size_t i = 0; i < near.size(); ++i) {  // within 2% of the size from the surface
+      const SurfacePoint sp = index.Closest(pts[i]);
+      near[i] = sp.point + 0.02 * ext.norm() * (u(rng) - 0.5) * sp.normal;
+    }
     start = Clock::now();
     std::size_t in = 0;
     for (const auto& p : pts) in += index.Contains(p);
     const double contains = seconds(start);
     start = Clock::now();
     double sum = 0;
-    for (const auto& p : pts) sum += index.Closest(p).distance;
+    for (std::size_t i = 0; i < 100'000; ++i) sum += index.Closest(pts[i]).distance;
     const double closest = seconds(start);
     start = Clock::now();
+    for (const auto& p : near) sum += index.Closest(p).distance;
+    const double closest_near = seconds(start);
+    start = Clock::now();
     for (std::size_t i = 0; i < 50'000; ++i) {
-      const auto sp = index.ClosestInPlane(pts[i], 2, 0.25 * static_cast<double>(i % 4));
+      const auto sp = index.ClosestInPlane(pts[i], 2, lo.z() + 0.25 * ext.z() * static_cast<double>(i % 4));
       sum += sp ? sp->distance : 0.0;
     }
     const double in_plane = seconds(start);
-    std::printf("%zu triangles: build %.3f s; 1M Contains %.3f s (%zu inside); 1M Closest %.3f s; "
-                "50k ClosestInPlane on 4 planes %.3f s (checksum %g)\n",
-                index.surface().triangle_count(), build, contains, in, closest, in_plane, sum);
+    std::printf("%s, %zu triangles: build %.3f s; 1M Contains %.3f s (%zu inside); 100k Closest %.3f s "
+                "(box-uniform), 100k Closest near the surface %.3f s; 50k ClosestInPlane on 4 planes %.3f s "
+                "(checksum %g)\n",
+                name.c_str(), index.surface().triangle_count(), build, contains, in, closest, closest_near, in_plane,
+                sum);
   }
 }
 
