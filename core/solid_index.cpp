@@ -689,7 +689,7 @@ Eigen::Vector3d ClosestOnSegment(const Eigen::Vector3d& p, const Eigen::Vector3d
 }  // namespace
 
 std::optional<SurfacePoint> SolidIndex::ClosestInPlane(const Eigen::Vector3d& p, int axis, double c) const {
-  if (axis < 0 || axis > 2) return std::nullopt;
+  if (axis < 0 || axis > 2 || !std::isfinite(c)) return std::nullopt;
   const Impl& m = *impl_;
   const auto cut = m.GetCut(axis, c);
   if (cut->segments.empty()) return std::nullopt;
@@ -719,6 +719,7 @@ std::optional<SurfacePoint> SolidIndex::ClosestInPlane(const Eigen::Vector3d& p,
 std::optional<SurfacePoint> SolidIndex::ClosestOnLine(const Eigen::Vector3d& p, int axis0, double c0, int axis1,
                                                       double c1) const {
   if (axis0 < 0 || axis0 > 2 || axis1 < 0 || axis1 > 2 || axis0 == axis1) return std::nullopt;
+  if (!std::isfinite(c0) || !std::isfinite(c1)) return std::nullopt;
   const Impl& m = *impl_;
   double best2 = kInf;
   std::uint32_t best_t = 0;

@@ -51,13 +51,16 @@ class SolidIndex {
 
   // Whether p is inside the solid. Exact: parity of the crossings of a ray from p along +z,
   // decided with the exact predicates of core/exact_predicates.h and a symbolic perturbation
-  // (simulation of simplicity: p is moved by (eps, eps^2, eps^3) with eps -> 0), so rays
-  // through edges, vertices or along vertical faces are counted consistently and no
-  // tolerance is involved. A point exactly on the surface gets the answer of its perturbed
-  // copy (deterministic). Cost: the triangles whose xy-bounds contain p (a 2D grid).
+  // (simulation of simplicity: p is moved by (eps^2, eps^3, eps) with eps -> 0, i.e. up
+  // first, then +x, then +y), so rays through edges, vertices or along vertical faces are
+  // counted consistently and no tolerance is involved. A point exactly on the surface gets
+  // the answer of its perturbed copy (deterministic): on a face whose outward normal has
+  // n.z > 0 (a top face) it is outside, n.z < 0 inside; on a vertical face the x (then y)
+  // component decides the same way. Cost: the triangles whose xy-bounds contain p (a 2D grid).
   bool Contains(const Eigen::Vector3d& p) const;
 
-  // Closest point of the surface to p.
+  // Closest point of the surface to p (a bounding volume hierarchy over the triangles).
+  // Deterministic: ties between triangles resolve the same way on every call.
   SurfacePoint Closest(const Eigen::Vector3d& p) const;
 
   // Closest point to p of the surface's cut with the plane x[axis] = c (the polyline

@@ -422,6 +422,7 @@ TEST(SolidIndexClosestInPlane, BoxRimsAndCuts) {
       {"bottom", {1.0, 0.5, 0}, 2, 0.0, 0.5, {nan, 0, 0}},
       {"plane above", {0, 0, 0}, 2, 10.0, -1, {nan, 0, 0}},
       {"plane beside", {0, 0, 0}, 0, -1e-300, -1, {nan, 0, 0}},
+      {"NaN plane", {0, 0, 0}, 1, nan, -1, {nan, 0, 0}},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);
@@ -493,6 +494,7 @@ TEST(SolidIndexClosestOnLine, BoxAndOctahedron) {
       {"beyond an edge's end", &box, {0, 0, 5}, 0, 0.0, 1, 0.0, 2.0, {0, 0, 3}},
       {"missing", &box, {0, 0, 0}, 0, 5.0, 1, 5.0, -1, {0, 0, 0}},
       {"same axis twice", &box, {0, 0, 0}, 0, 1.0, 0, 1.0, -1, {0, 0, 0}},
+      {"NaN coordinate", &box, {0, 0, 0}, 0, std::nan(""), 1, 0.5, -1, {0, 0, 0}},
       {"octahedron axis", &oct, {0.3, 0, 0}, 1, 0.0, 2, 0.0, 0.7, {1, 0, 0}},
       {"octahedron face", &oct, {0.25, 0.25, 0.1}, 0, 0.25, 1, 0.25, 0.4, {0.25, 0.25, 0.5}},
       {"octahedron edge point", &oct, {0.5, 0.1, 0}, 0, 0.5, 2, 0.0, 0.4, {0.5, 0.5, 0}},
