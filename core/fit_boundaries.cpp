@@ -315,9 +315,9 @@ class Fitter {
 
   // Mean length of the hex edges at node v, as built: the local size.
   double LocalSize(std::uint32_t v) {
-    if (v >= nodes_before_) return 0.0;
     auto it = local_size_.find(v);
     if (it != local_size_.end()) return it->second;
+    if (v >= nodes_before_) return 0.0;
     if (!original_inc_) original_inc_ = std::make_unique<Incidence>(original_conn_, nodes_before_);
     double sum = 0.0;
     int count = 0;
@@ -431,6 +431,16 @@ class Fitter {
     });
     std::vector<char> in_k(n, 0);
     for (std::size_t h = 0; h < n; ++h) in_k[h] = source_in_k[source_[h]];
+    // Whether a hex as built lies in the footprint (the solid's cross-section) at all: the
+    // sheet's faces between two footprint hexes are steps of its caps, not walls.
+    auto in_footprint = [&](std::uint32_t h) {
+      const std::uint32_t src = source_[h];
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 8; ++k) c += Pos(original_xyz_, original_conn_[8 * src + k]);
+      c /= 8.0;
+      c[a] = mid;
+      return index.Contains(c);
+    };
     Incidence inc(mesh_.hexes, mesh_.node_count());
     std::vector<SheetFace> faces;
     for (std::uint32_t h = 0; h < n; ++h) {
@@ -446,7 +456,7 @@ class Fitter {
     for (const SheetFace& sf : faces) {
       const FaceKey q = FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face);
       const Eigen::Vector3d nrm = (Pos(mesh_.xyz, q[2]) - Pos(mesh_.xyz, q[0])).cross(Pos(mesh_.xyz, q[3]) - Pos(mesh_.xyz, q[1]));
-      if (std::abs(nrm[a]) > 0.5 * nrm.norm()) continue;
+      if (std::abs(nrm[a]) > 0.5 * nrm.norm() || in_footprint(sf.out_hex)) continue;
       for (std::uint32_t v : q) wall_nodes.push_back(v);
       // Solid faces on this sheet: those between different materials inside the caps' range.
       const Eigen::Vector3d mid_face = 0.25 * (Pos(mesh_.xyz, q[0]) + Pos(mesh_.xyz, q[1]) + Pos(mesh_.xyz, q[2]) + Pos(mesh_.xyz, q[3]));
@@ -549,16 +559,27 @@ class Fitter {
           if (j != hs.end()) group[find(static_cast<int>(i))] = find(static_cast<int>(j - hs.begin()));
         }
       // Per group: the outward normal from its sheet faces, then the copy's position.
-      std::map<int, Eigen::Vector3d> normal;
+      // (When the faces fold back on each other at the node their normals cancel; then the
+      // copy goes towards the group's hexes instead.)
+      std::map<int, Eigen::Vector3d> normal, inward;
+      std::map<int, double> magnitude;
+      const Eigen::Vector3d here = Pos(mesh_.xyz, v);
       for (std::size_t i = 0; i < hs.size(); ++i) {
-        Eigen::Vector3d& n = normal.try_emplace(find(static_cast<int>(i)), Eigen::Vector3d::Zero()).first->second;
+        const int g = find(static_cast<int>(i));
+        Eigen::Vector3d& n = normal.try_emplace(g, Eigen::Vector3d::Zero()).first->second;
+        inward.try_emplace(g, Eigen::Vector3d::Zero()).first->second += Centroid(mesh_, hs[i]) - here;
+        double& mag = magnitude.try_emplace(g, 0.0).first->second;
         for (int f = 0; f < 6; ++f) {
           if (!sheet.count(std::uint64_t{hs[i]} * 6 + static_cast<std::uint64_t>(f))) continue;
           const FaceKey q = FaceNodes(mesh_.hexes, hs[i], f);
           if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
-          n += (Pos(mesh_.xyz, q[2]) - Pos(mesh_.xyz, q[0])).cross(Pos(mesh_.xyz, q[3]) - Pos(mesh_.xyz, q[1]));
+          const Eigen::Vector3d fn = (Pos(mesh_.xyz, q[2]) - Pos(mesh_.xyz, q[0])).cross(Pos(mesh_.xyz, q[3]) - Pos(mesh_.xyz, q[1]));
+          n += fn;
+          mag += fn.norm();
         }
       }
+      for (auto& [g, n] : normal)
+        if (n.norm() < 0.3 * magnitude[g]) n = -inward[g];
       // The copies keep the planes of the faces at the node that the side's hexes share
       // among themselves across a material change (a cap between two materials inside the
       // sheet), and the domain sides; they move off the sheet's own faces.
@@ -582,7 +603,11 @@ class Fitter {
       }
       const Eigen::Vector3d s = Pos(mesh_.xyz, v);
       const Eigen::Vector3d o = v < nodes_before_ ? Pos(original_xyz_, v) : s;
-      const double delta = options_.padding_offset * std::max(LocalSize(v), 1e-300);
+      // A node padded before (its sheet coincides with an earlier one there) gets half the
+      // offset each time, so the layers nest instead of landing on each other.
+      int& times = padded_[v];
+      const double delta = options_.padding_offset * std::max(LocalSize(v), 1e-300) * std::ldexp(1.0, -times);
+      ++times;
       std::map<int, std::uint32_t> copy_of_group;
       for (auto& [g, nrm] : normal) {
         for (int k = 0; k < con.count; ++k) nrm[con.axis[k]] = 0.0;
@@ -928,6 +953,7 @@ class Fitter {
   std::unique_ptr<Incidence> original_inc_;
   std::vector<int> owner_;
   std::vector<std::uint32_t> source_;  // per hex: the hex as built it was made from
+  std::unordered_map<std::uint32_t, int> padded_;  // node -> sheets it was padded on
   std::vector<char> changed_hex_, moved_node_;
   std::vector<int> solid_of_face_;
   std::vector<Extrusion> extrusion_;
