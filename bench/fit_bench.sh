@@ -8,9 +8,9 @@
 # (the racetrack coil with bulge arcs and its air opening: fitted) and on the same model made
 # rectilinear (the coil's and the opening's arc corners squared off: bulge 0 and the corner
 # points at the bounding rectangles' corners, so nothing is fitted), N runs of each,
-# interleaved, as separate processes. Per run: seconds per hex = the report's "total" stage
-# time (meshing, fitting, improvement, quality, and writing with --write) / hexes, and the
-# wall time of the process / hexes. Prints the median of each per model, the ratio fitted /
+# interleaved, as separate processes. Per run: seconds per hex = the sum of the report's
+# stage_seconds (recognize, refine, build, fit, improve, quality, and write with --write) /
+# hexes, and the wall time of the process / hexes. Prints the median of each per model, the ratio fitted /
 # rectilinear, and the fitted run's stage breakdown.
 #   --runs N    timed runs per model (default 3; medians are reported)
 #   --write     also write a binary .msh in both (default: no mesh file for either)
@@ -107,7 +107,7 @@ for name in ("rectilinear", "fitted"):
     res[name] = {"hexes": rows[0]["hexes"], "total": med("total"), "wall": med("wall"), "rows": rows,
                  "per_hex_us": statistics.median(1e6 * r["total"] / r["hexes"] for r in rows),
                  "wall_per_hex_us": statistics.median(1e6 * r["wall"] / r["hexes"] for r in rows)}
-    print(f"{name:12s} {res[name]['hexes']:>9,} hexes  total {res[name]['total']:7.3f} s  "
+    print(f"{name:12s} {res[name]['hexes']:>9,} hexes  stages {res[name]['total']:7.3f} s  "
           f"wall {res[name]['wall']:7.3f} s  {res[name]['per_hex_us']:7.3f} us/hex "
           f"({res[name]['wall_per_hex_us']:.3f} us/hex by wall)  min SJ {rows[0]['min_sj']:.3f}")
 f, r = res["fitted"], res["rectilinear"]
@@ -132,7 +132,7 @@ extra = (fs.get("fit", 0.0) + fs.get("improve", 0.0)) / f["hexes"] * 1e6
 print(f"fitted fit + improve stages alone: {extra:.3f} us/hex = {extra / r['per_hex_us']:.2f}x the rectilinear "
       f"pipeline per hex")
 verdict = "PASS" if ratio <= limit else "FAIL"
-print(f"ratio fitted / rectilinear per hex: {ratio:.2f}x by the report's total ({ratio_wall:.2f}x by wall); "
+print(f"ratio fitted / rectilinear per hex: {ratio:.2f}x by the report's stages ({ratio_wall:.2f}x by wall); "
       f"limit {limit:g}x: {verdict}")
 json.dump({"fitted": {k: v for k, v in f.items() if k != "rows"},
            "rectilinear": {k: v for k, v in r.items() if k != "rows"},

@@ -137,6 +137,7 @@ def figures(c, name, stats, verify_out, verify_seconds):
     """The case's measured figures: from the report, and from verify_mesh's recomputation."""
     fit = stats.get("fit", {}) or {}
     st = {x.get("stage"): x.get("seconds") for x in stats.get("stage_seconds", [])}
+    st.setdefault("total", round(sum(v for k, v in st.items() if k not in ("total", "wall")), 6))
     mine = re.findall(r"distance from the true surfaces max (\S+) \((\S+)% of the local size", verify_out)
     vol = re.findall(r"fit: material (\d+) .*?relative error (\S+)%", verify_out)
     c.figures.update({
