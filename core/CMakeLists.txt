@@ -15,6 +15,7 @@ add_library(hexmesh_core
   solids.cpp
   solid_index.cpp
   tessellate.cpp
+  thin_parts.cpp
   transition_templates.cpp
   triangulate_polygon.cpp
   validate_model.cpp

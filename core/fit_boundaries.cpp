@@ -742,6 +742,49 @@ class Fitter {
       fig_.feature_nodes += feature[i];
       projected_[v] = node_solids.at(v)[0];
     }
+    SmoothOnSurface(faces, nodes, node_solids, target, feature);
+  }
+
+  // The projected staircase leaves uneven quads on the surface (their corners crowd where the
+  // staircase turned). Each free surface node (one solid, no plane to keep) moves towards the
+  // mean of its quad-edge neighbours and back onto the surface, a few sweeps: the surface quads
+  // even out, and with them the padding hexes built on them.
+  void SmoothOnSurface(const std::vector<SheetFace>& faces, const std::vector<std::uint32_t>& nodes,
+                       const std::unordered_map<std::uint32_t, std::array<int, 3>>& node_solids,
+                       const std::vector<Eigen::Vector3d>& target, const std::vector<char>& feature) {
+    if (options_.smoothing_sweeps <= 0) return;
+    std::unordered_map<std::uint32_t, std::size_t> slot;
+    for (std::size_t i = 0; i < nodes.size(); ++i) slot[nodes[i]] = i;
+    std::vector<std::vector<std::uint32_t>> nbr(nodes.size());
+    for (const SheetFace& sf : faces) {
+      const FaceKey q = FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face);
+      for (int k = 0; k < 4; ++k) {
+        const std::uint32_t a = q[k], b = q[(k + 1) % 4];
+        nbr[slot[a]].push_back(b);
+        nbr[slot[b]].push_back(a);
+      }
+    }
+    std::vector<char> free(nodes.size(), 0);
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const auto& list = node_solids.at(nodes[i]);
+      const Eigen::Vector3d p = Pos(original_xyz_, nodes[i]);
+      bool on_box = false;
+      for (int a = 0; a < 3; ++a) on_box = on_box || p[a] == model_.domain.box.min[a] || p[a] == model_.domain.box.max[a];
+      free[i] = list[1] < 0 && !feature[i] && !on_box && target[i] != p;
+      std::sort(nbr[i].begin(), nbr[i].end());
+      nbr[i].erase(std::unique(nbr[i].begin(), nbr[i].end()), nbr[i].end());
+    }
+    for (int sweep = 0; sweep < options_.smoothing_sweeps; ++sweep) {
+      for (std::size_t i = 0; i < nodes.size(); ++i) {
+        if (!free[i] || nbr[i].empty()) continue;
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::uint32_t w : nbr[i]) mean += Pos(mesh_.xyz, w);
+        mean /= static_cast<double>(nbr[i].size());
+        const Eigen::Vector3d here = Pos(mesh_.xyz, nodes[i]);
+        const Eigen::Vector3d q = SolidOf(node_solids.at(nodes[i])[0])->index->Closest(here + 0.5 * (mean - here)).point;
+        for (int a = 0; a < 3; ++a) mesh_.xyz[3 * nodes[i] + a] = q[a];
+      }
+    }
   }
 
   // The general method's padding: every material next to a solid face is padded along the

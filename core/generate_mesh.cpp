@@ -141,6 +141,13 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
         Fixed(options.improve.target_min_sj) + " after quality improvement (min " + Fixed(out.improve.min_sj_before) +
         " -> " + Fixed(out.improve.min_sj_after) +
         "): very thin DRM intervals stretch the base cells; fewer divisions there or moved planes (--drm) help");
+  for (std::size_t b = 0; b < out.recognition.solids.by_body.size(); ++b) {
+    const PreparedSolid* solid = out.recognition.solids.by_body[b].get();
+    if (solid == nullptr) continue;
+    for (const std::string& note : solid->report.notes)
+      if (note.rfind("merged ", 0) != 0 && note.rfind("removed ", 0) != 0)  // routine for STL
+        out.quality.warnings.push_back("bodies[" + std::to_string(b) + "] (" + model.bodies[b].name + "): " + note);
+  }
   for (const LostVolume& lost : out.recognition.lost)
     out.quality.warnings.push_back("body \"" + lost.body + "\" (bodies[" + std::to_string(lost.body_index) +
                                    "]) lost volume in shape recognition: " + std::to_string(lost.exact_volume) +

@@ -24,6 +24,7 @@
 #include "core/result.h"
 #include "core/run_context.h"
 #include "core/solids.h"
+#include "core/thin_parts.h"
 
 namespace hexmesh {
 
@@ -37,6 +38,8 @@ struct RecognizeOptions {
   double merge_tolerance = 0.05;
   // Tessellation and checks of the non-rectilinear bodies (PrepareSolids).
   SolidOptions solids;
+  // Refinement of the solids' thin parts (ThinPartBubbles).
+  ThinPartOptions thin_parts;
 };
 
 // A body whose volume in the DRM differs from its exact volume (merged planes shrank it).
@@ -53,6 +56,9 @@ struct Recognition {
   // ones). Their axis-aligned planar faces give DRM planes; the blocks' materials come from
   // the rectilinear bodies only (solids own hexes by the inside test of FitBoundaries).
   PreparedSolids solids;
+  // Bubbles that refine the solids' thin parts (ThinPartBubbles); PlanRefinement adds them to
+  // the request's own.
+  std::vector<Bubble> solid_bubbles;
   std::vector<LostVolume> lost;  // empty when every body keeps its volume
   std::size_t merged_planes = 0;
 };

@@ -1,7 +1,9 @@
 // Steps 3-4 of the pipeline: the base grid, the 27-tree refined by the bubbles' sizes,
 // vertex balancing, and the closure that leaves every leaf a legal template pattern.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <optional>
 
 #include "core/bubbles.h"
 #include "core/format.h"
@@ -43,7 +45,9 @@ class Refiner {
  public:
   Refiner(RefinementPlan& plan, const std::vector<Bubble>& bubbles, double base_size,
           std::uint64_t budget, const RunContext& ctx)
-      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {}
+      : plan_(plan), bubbles_(bubbles), base_size_(base_size), budget_(budget), ctx_(ctx) {
+    IndexBubbles();
+  }
 
   // Initial refinement by size. Returns false on budget or cancel (error_ set).
   bool RefineBySize() {
@@ -246,12 +250,73 @@ class Refiner {
     return !plan_.IsSplit(level, *i, *j, *k);
   }
 
+  // A uniform grid over the small bubbles (thin parts of solids give thousands of them), so
+  // that a cell's bubbles are found without scanning them all; bubbles much larger than the
+  // grid's cells are kept in a short list scanned every time.
+  void IndexBubbles() {
+    if (bubbles_.size() < 64) {
+      for (std::size_t b = 0; b < bubbles_.size(); ++b) big_.push_back(static_cast<int>(b));
+      return;
+    }
+    std::vector<double> radii;
+    for (const Bubble& b : bubbles_) radii.push_back(b.radius);
+    std::nth_element(radii.begin(), radii.begin() + radii.size() / 2, radii.end());
+    grid_lo_ = bubbles_[0].center;
+    Eigen::Vector3d hi = grid_lo_;
+    for (const Bubble& b : bubbles_) {
+      grid_lo_ = grid_lo_.cwiseMin(b.center - Eigen::Vector3d::Constant(b.radius));
+      hi = hi.cwiseMax(b.center + Eigen::Vector3d::Constant(b.radius));
+    }
+    const Eigen::Vector3d ext = hi - grid_lo_;
+    cell_ = std::max({2.0 * radii[radii.size() / 2], std::cbrt(ext.prod() / 1e6), 1e-300});
+    for (int a = 0; a < 3; ++a) dims_[a] = std::max(1, static_cast<int>(std::ceil(ext[a] / cell_)));
+    cells_.assign(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2], {});
+    for (std::size_t b = 0; b < bubbles_.size(); ++b) {
+      const Bubble& bb = bubbles_[b];
+      if (bb.radius > 8 * cell_) {
+        big_.push_back(static_cast<int>(b));
+        continue;
+      }
+      std::array<int, 3> c0, c1;
+      for (int a = 0; a < 3; ++a) {
+        c0[a] = CellOf(bb.center[a] - bb.radius, a);
+        c1[a] = CellOf(bb.center[a] + bb.radius, a);
+      }
+      for (int z = c0[2]; z <= c1[2]; ++z)
+        for (int y = c0[1]; y <= c1[1]; ++y)
+          for (int x = c0[0]; x <= c1[0]; ++x) cells_[x + dims_[0] * (y + static_cast<std::size_t>(dims_[1]) * z)].push_back(static_cast<int>(b));
+    }
+  }
+
+  int CellOf(double v, int a) const {
+    return std::clamp(static_cast<int>(std::floor((v - grid_lo_[a]) / cell_)), 0, dims_[a] - 1);
+  }
+
+  // The bubbles that meet the box [lo, hi].
+  void BubblesMeeting(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::vector<const Bubble*>* out) const {
+    for (int b : big_)
+      if (BoxMeetsSphere(lo, hi, bubbles_[b])) out->push_back(&bubbles_[b]);
+    if (cells_.empty()) return;
+    std::array<int, 3> c0, c1;
+    for (int a = 0; a < 3; ++a) {
+      c0[a] = CellOf(lo[a], a);
+      c1[a] = CellOf(hi[a], a);
+    }
+    const std::size_t first = out->size();
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x)
+          for (int b : cells_[x + dims_[0] * (y + static_cast<std::size_t>(dims_[1]) * z)])
+            if (BoxMeetsSphere(lo, hi, bubbles_[b])) out->push_back(&bubbles_[b]);
+    std::sort(out->begin() + static_cast<std::ptrdiff_t>(first), out->end());
+    out->erase(std::unique(out->begin() + static_cast<std::ptrdiff_t>(first), out->end()), out->end());
+  }
+
   bool TemplateBreaksBubble(std::uint8_t mask, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
     Eigen::Vector3d lo, hi;
     CellBox(plan_, level, i, j, k, &lo, &hi);
     std::vector<const Bubble*> near;
-    for (const Bubble& b : bubbles_)
-      if (BoxMeetsSphere(lo, hi, b)) near.push_back(&b);
+    BubblesMeeting(lo, hi, &near);
     if (near.empty()) return false;
     const Eigen::Vector3d scale = (hi - lo) / kTemplateGrid;
     for (const LocalHex& h : TemplateHexes(mask)) {
@@ -277,6 +342,12 @@ class Refiner {
   std::uint64_t leaves_ = 0;
   std::vector<std::pair<int, std::uint64_t>> fresh_;
   std::optional<Error> error_;
+  // The bubble grid (IndexBubbles).
+  std::vector<int> big_;
+  Eigen::Vector3d grid_lo_ = Eigen::Vector3d::Zero();
+  double cell_ = 1.0;
+  std::array<int, 3> dims_{};
+  std::vector<std::vector<int>> cells_;
 };
 
 }  // namespace
@@ -340,7 +411,9 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
   if (grid.block_material.size() != grid.blocks[0] * grid.blocks[1] * grid.blocks[2])
     return Internal("divided model block count does not match its planes");
 
-  const std::vector<Bubble> bubbles = AllBubbles(model);
+  std::vector<Bubble> bubbles = AllBubbles(model);
+  const std::size_t request_bubbles = bubbles.size();
+  bubbles.insert(bubbles.end(), recognition.solid_bubbles.begin(), recognition.solid_bubbles.end());
   // Depth: the level at which the coarsest base cell meets each bubble's size.
   int levels = 0;
   for (std::size_t b = 0; b < bubbles.size(); ++b) {
@@ -349,6 +422,19 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
     while (side > bubbles[b].size * (1 + 1e-12)) {
       side /= 3;
       ++level;
+    }
+    if (b >= request_bubbles && level <= options.max_level) {
+      // A thin part's bubble: the tree's size at that level, with room for the transition
+      // templates' longer edges, so that transitions inside the bubble do not force splits
+      // that spread along the whole part.
+      bubbles[b].size = std::max(bubbles[b].size, 1.5 * side);
+    }
+    if (level > options.max_level && b >= request_bubbles) {
+      // A thin part's bubble asks more than the tree allows: the deepest level it is.
+      level = options.max_level;
+      double s = max_side;
+      for (int l = 0; l < level; ++l) s /= 3;
+      bubbles[b].size = s;
     }
     if (level > options.max_level) {
       const bool vertex = b >= model.density.bubbles.size();

@@ -57,6 +57,7 @@ Result<Recognition> RecognizeShapes(const Model& model, const RecognizeOptions& 
   const std::vector<Bubble> bubbles = AllBubbles(model);
   Recognition rec;
   rec.solids = std::move(solids.value());
+  rec.solid_bubbles = ThinPartBubbles(model, rec.solids, options.thin_parts);
   std::array<std::vector<double>, 3> exact_planes;
   for (int a = 0; a < 3; ++a) {
     std::vector<double> c = {dom.min[a], dom.max[a]};
@@ -126,6 +127,7 @@ Result<Recognition> ApplyDrmEdits(const Model& model, const Recognition& recogni
   Recognition out;
   out.drm = edited;
   out.solids = recognized.solids;
+  out.solid_bubbles = recognized.solid_bubbles;
   for (int a = 0; a < 3; ++a) {
     const auto& want = recognized.drm.axes[a];
     const auto& got = edited.axes[a];

@@ -2,6 +2,8 @@
 // core: every material volume against the exact one, every interface node against the true
 // surface (closed-form distances), conformity, positive Jacobians, tagged boundary quads.
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -92,6 +94,70 @@ std::vector<double> LocalSizes(const HexMesh& mesh) {
   return sum;
 }
 
+// A sphere-like closed surface: an icosahedron subdivided `levels` times, vertices on the
+// sphere (centre, radius). Outward unless `inward`.
+SurfaceSolid Icosphere(const Eigen::Vector3d& centre, double radius, int levels, bool inward) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                       {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                                       {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (auto& p : v) p.normalize();
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto middle = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      return mid[key] = static_cast<int>(v.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> g;
+    for (const auto& tri : f) {
+      const int a = middle(tri[0], tri[1]), b = middle(tri[1], tri[2]), c = middle(tri[2], tri[0]);
+      g.push_back({tri[0], a, c});
+      g.push_back({tri[1], b, a});
+      g.push_back({tri[2], c, b});
+      g.push_back({a, b, c});
+    }
+    f = std::move(g);
+  }
+  SurfaceSolid s;
+  s.source = "inline icosphere";
+  for (const auto& p : v) s.surface.add_vertex(centre + radius * p);
+  for (const auto& tri : f)
+    if (inward) s.surface.add_triangle(tri[0], tri[2], tri[1]);
+    else s.surface.add_triangle(tri[0], tri[1], tri[2]);
+  return s;
+}
+
+// Distance from p to the segment ab.
+double PointSegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d d = b - a;
+  const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+  return (a + t * d - p).norm();
+}
+
+// Distance from p to the triangle abc: to its plane when the foot lies inside (barycentric
+// coordinates), else to the nearest edge.
+double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c) {
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const Eigen::Vector3d foot = p - n * ((p - a).dot(n) / n.squaredNorm());
+  const double wa = (c - b).cross(foot - b).dot(n), wb = (a - c).cross(foot - c).dot(n), wc = (b - a).cross(foot - a).dot(n);
+  if (wa >= 0 && wb >= 0 && wc >= 0) return (foot - p).norm();
+  return std::min({PointSegmentDistance(p, a, b), PointSegmentDistance(p, b, c), PointSegmentDistance(p, c, a)});
+}
+
+// Volume enclosed by a closed outward triangle surface (divergence theorem).
+double EnclosedVolume(const TriangleSurface& s) {
+  double v = 0;
+  for (std::size_t t = 0; t < s.triangle_count(); ++t)
+    v += s.vertex(s.triangles[3 * t]).dot(s.vertex(s.triangles[3 * t + 1]).cross(s.vertex(s.triangles[3 * t + 2]))) / 6.0;
+  return std::abs(v);
+}
+
 struct FitCase {
   const char* name;
   std::function<Model()> model;
@@ -119,18 +185,19 @@ std::vector<FitCase> Cases() {
                    2, kPi * 64 * 20, [c](const Eigen::Vector3d& p) { return CylinderDistance(c, p); }, 0.3});
   }
   {
+    // A cylinder along -x (its caps on x planes, the mantle curved in y and z).
     Cylinder c;
-    c.base = {-6, -6, -9};
-    c.axis = {6, 6, 12};
-    c.radius = 5;
-    out.push_back({"tilted_cylinder",
+    c.base = {12, 1, -1};
+    c.axis = {-24, 0, 0};
+    c.radius = 7;
+    out.push_back({"cylinder_along_x",
                    [c] {
                      Model m = Domain(-20, 20, 4);
-                     m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
+                     m.density.bubbles.push_back({{0, 0, 0}, 18, 1.5});
                      m.bodies.push_back({"iron", 2, c});
                      return m;
                    },
-                   2, kPi * 25 * c.axis.norm(), [c](const Eigen::Vector3d& p) { return CylinderDistance(c, p); }, 0.3});
+                   2, kPi * 49 * 24, [c](const Eigen::Vector3d& p) { return CylinderDistance(c, p); }, 0.3});
   }
   {
     // A racetrack coil (TEAM 7's shape, scaled): outer outline with arcs of radius 10, an air
@@ -182,23 +249,28 @@ std::vector<FitCase> Cases() {
                    0.3});
   }
   {
-    // A closed triangle surface: an octahedron (|x| + |y| + |z| <= 12).
-    out.push_back({"octahedron_surface",
-                   [] {
-                     Model m = Domain(-16, 16, 4);
-                     m.density.bubbles.push_back({{0, 0, 0}, 14, 2});
-                     SurfaceSolid s;
-                     s.source = "inline octahedron";
-                     const double r = 12;
-                     const Eigen::Vector3d v[6] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
-                     for (const auto& p : v) s.surface.add_vertex(p);
-                     const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
-                     for (const auto& t : tri) s.surface.add_triangle(t[0], t[1], t[2]);
-                     m.bodies.push_back({"iron", 2, s});
+    // A closed triangle surface that is no extrusion (the general 3D fitting): a sphere-like
+    // icosphere of 1280 triangles. Its true surface is the triangles themselves.
+    const SurfaceSolid ball = Icosphere({0.5, -0.3, 0.2}, 11, 3, false);
+    out.push_back({"icosphere_surface",
+                   [ball] {
+                     Model m = Domain(-16, 16, 3);  // cells of 1: 11 across the radius
+                     m.density.bubbles.push_back({{0, 0, 0}, 15, 1.01});
+                     m.bodies.push_back({"iron", 2, ball});
                      return m;
                    },
-                   2, 4.0 / 3.0 * 12 * 12 * 12,
-                   [](const Eigen::Vector3d& p) { return std::abs(p.cwiseAbs().sum() - 12) / std::sqrt(3.0); }, 0.3});
+                   2, EnclosedVolume(ball.surface),
+                   [ball](const Eigen::Vector3d& p) {
+                     double best = 1e300;  // brute force over the triangles: independent of SolidIndex
+                     const TriangleSurface& s = ball.surface;
+                     for (std::size_t t = 0; t < s.triangle_count(); ++t) {
+                       const Eigen::Vector3d a = s.vertex(s.triangles[3 * t]), b = s.vertex(s.triangles[3 * t + 1]),
+                                             c = s.vertex(s.triangles[3 * t + 2]);
+                       best = std::min(best, PointTriangleDistance(p, a, b, c));
+                     }
+                     return best;
+                   },
+                   0.3});
   }
   return out;
 }
@@ -249,7 +321,10 @@ TEST_P(FitBoundariesCase, MeetsTheIssueBars) {
     for (int a = 0; a < 3; ++a) on_domain |= p[a] == m.domain.box.min[a] || p[a] == m.domain.box.max[a];
     if (on_domain) continue;
     ++interface_nodes;
-    worst = std::max(worst, c.distance(p) / size[v]);
+    const double rel = c.distance(p) / size[v];
+    if (rel > 0.01 && std::getenv("FIT_TEST_VERBOSE"))
+      std::printf("far node %zu (%g %g %g) rel %g\n", v, p.x(), p.y(), p.z(), rel);
+    worst = std::max(worst, rel);
   }
   EXPECT_GT(interface_nodes, 50u);
   EXPECT_LE(worst, 0.01) << c.name;
@@ -308,19 +383,19 @@ TEST(FitBoundaries, BadSurfacesAreRejectedNamingTheBody) {
 }
 
 TEST(FitBoundaries, AnInwardSurfaceIsTurnedAndMeshed) {
-  Model m = Domain(-16, 16, 4);
-  SurfaceSolid s;
-  const double r = 10;
-  const Eigen::Vector3d v[6] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
-  for (const auto& p : v) s.surface.add_vertex(p);
-  const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
-  for (const auto& t : tri) s.surface.add_triangle(t[0], t[2], t[1]);  // inward
-  m.bodies.push_back({"iron", 2, s});
+  Model m = Domain(-16, 16, 3);
+  m.density.bubbles.push_back({{0, 0, 0}, 14, 1.01});
+  const SurfaceSolid ball = Icosphere({0, 0, 0}, 11, 3, true);  // inward
+  m.bodies.push_back({"iron", 2, ball});
   const auto out = GenerateMesh(m, {}, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   ASSERT_TRUE(out->recognition.solids.by_body[0]);
   EXPECT_TRUE(out->recognition.solids.by_body[0]->report.flipped);
-  EXPECT_NEAR(testing::MeshMaterialVolumes(out->mesh).at(2), 4.0 / 3.0 * r * r * r, 0.005 * 4.0 / 3.0 * r * r * r);
+  bool warned = false;
+  for (const std::string& w : out->quality.warnings) warned = warned || w.find("inverted") != std::string::npos;
+  EXPECT_TRUE(warned);
+  const double exact = EnclosedVolume(ball.surface);
+  EXPECT_NEAR(testing::MeshMaterialVolumes(out->mesh).at(2), exact, 0.005 * exact);
 }
 
 }  // namespace
