@@ -53,33 +53,44 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
         if (index.Closest(p - t * n).normal.dot(n) > -0.5) return probe;
         return t;
       };
-      // Interior sample points of the triangle on a barycentric grid of k + 1 steps.
-      auto for_samples = [&](int k, auto&& f) {
-        for (int i = 0; i <= k; ++i)
-          for (int j = 0; i + j <= k; ++j) {
-            const double u = (i + 1.0 / 3.0) / (k + 1.0), v = (j + 1.0 / 3.0) / (k + 1.0);
-            if (u + v < 1.0) f(a + u * (b - a) + v * (c - a));
+      // Interior sample points of the triangle about `spacing` apart: steps along its longest
+      // edge and across it towards the opposite vertex (a sliver gets one row).
+      Eigen::Vector3d e0 = a, e1 = b, apex = c;
+      if ((c - b).norm() == longest) e0 = b, e1 = c, apex = a;
+      else if ((a - c).norm() == longest) e0 = c, e1 = a, apex = b;
+      const double height = len / longest;
+      auto for_samples = [&](double spacing, auto&& f) {
+        const int ns = std::clamp(static_cast<int>(std::ceil(longest / spacing)), 1, 4000);
+        const int nt = std::clamp(static_cast<int>(std::ceil(height / spacing)), 1, 4000);
+        for (int j = 0; j < nt; ++j) {
+          const double t = (j + 0.5) / nt;  // towards the apex
+          for (int i = 0; i < ns; ++i) {
+            const double u = (i + 0.5) / ns;
+            const Eigen::Vector3d base = e0 + u * (e1 - e0);
+            const Eigen::Vector3d p = base + t * (apex - base);
+            // Keep points strictly inside: t < 1 always, and base lies on the edge.
+            f(p);
           }
+        }
       };
       // A coarse pass at half the local size finds whether and how thin the solid is here.
       const double h0 = LocalSize(model, density, (a + b + c) / 3.0);
       double thinnest = std::numeric_limits<double>::infinity();
-      for_samples(std::clamp(static_cast<int>(std::ceil(longest / (0.5 * h0))), 1, 2000), [&](const Eigen::Vector3d& p) {
+      for_samples(0.5 * h0, [&](const Eigen::Vector3d& p) {
         const double h = LocalSize(model, density, p);
         const double t = thickness_at(p, h);
         if (h > t / cells) thinnest = std::min(thinnest, t);
       });
       if (!std::isfinite(thinnest)) continue;
       // The fine pass: samples one target cell apart, a bubble at each thin one.
-      const double spacing = thinnest / cells;
-      const int k = std::clamp(static_cast<int>(std::ceil(longest / spacing)), 1, 2000);
-      for_samples(k, [&](const Eigen::Vector3d& p) {
+      const double spacing = std::max(thinnest / cells, longest / 4000);
+      for_samples(spacing, [&](const Eigen::Vector3d& p) {
         const double h = LocalSize(model, density, p);
         const double t = thickness_at(p, h);
         const double size = t / cells;
         if (h <= size) return;
         const Eigen::Vector3d centre = p - 0.5 * t * n;
-        const double step = std::max(spacing, longest / k);
+        const double step = spacing;
         const auto q = [&](int axis) { return static_cast<std::int64_t>(std::floor(centre[axis] / step)) & 0x1fffff; };
         const std::uint64_t key = (static_cast<std::uint64_t>(q(0)) << 42) | (static_cast<std::uint64_t>(q(1)) << 21) |
                                   static_cast<std::uint64_t>(q(2));
