@@ -2,22 +2,25 @@
 // model) for bodies that are not rectilinear: cylinders, prisms with arcs or slanted edges,
 // triangle surfaces and CAD files. Runs after BuildMesh and before ImproveQuality:
 //
-//   1. label: every hex gets the material of the last body whose solid contains its centroid
-//      (exact inside tests, core/solid_index.h), so cells cut by a curved face go to the side
-//      that owns their centre;
-//   2. pillow: the interfaces that lie on a solid's surface get a padding layer of hexes on
-//      each side (the nodes of those interfaces are split, and every interface quad becomes
-//      two new hexes), so that afterwards no hex has more than one face on a curved interface;
-//   3. project: the interface nodes move onto the true surface: onto the rim of a planar face
-//      when they lie on one of the solid's exact axis planes (feature edges and corners where
-//      a curved face meets a planar one are kept), onto the line where two such planes meet,
-//      else to the closest surface point; nodes on the domain box stay on its sides;
-//   4. place and untangle: the padding layer's inner nodes are set off the surface by a
-//      fraction of the local edge length, then smoothed (constrained Laplacian, keeping
-//      every hex's scaled Jacobian from falling below the untangle floor where possible);
-//   5. the boundary quads and their tags are rebuilt for the new hexes.
-// Rectilinear bodies (boxes, axis-parallel prisms) are untouched: their faces lie on the DRM
-// planes and stay exact. A mesh without non-rectilinear bodies is left bit-identical.
+//   1. label: every hex whose centroid lies in a solid's bounds gets the material of the last
+//      body containing its centroid (exact inside tests, core/solid_index.h);
+//   2. extruded solids (caps on two planes of one axis, walls parallel to it within 0.5
+//      degrees), one after the other: the hexes of the footprint, within 1.5 layers (one more
+//      for each extruded solid nested inside) beyond the caps, are bounded by a sheet; the
+//      sheet's wall nodes move within their cross-section plane onto the walls (keeping the
+//      planes of rectilinear interfaces and domain sides they lie on; nodes on a straight
+//      wall stay), and the sheet gets a padding layer on each side. The sheet runs on past the
+//      caps, so the cap planes keep a ring of quads along their rims (the rim, a feature edge,
+//      is kept) and no hex has two faces on the walls;
+//   3. other solids: the interface nodes move to the closest surface point (kept on the rim
+//      of a planar axis face, or the line of two, when they lie in one), are smoothed along
+//      the surface, and every material next to the surface is padded along its connected
+//      interface;
+//   4. the boundary quads and tags of the hexes that changed are rebuilt.
+// A padding copy is set off its sheet by padding_offset times the local size (half that
+// again for each earlier sheet through the same node). Rectilinear bodies are untouched:
+// their faces lie on the DRM planes and stay exact. A mesh without solids is left
+// bit-identical. Not captured: sharp edges of solids that are no extrusions (see README).
 #pragma once
 
 #include <cstdint>
@@ -39,11 +42,11 @@ enum class PaddingLayers {
 
 struct FitOptions {
   PaddingLayers padding = PaddingLayers::kBothSides;
-  // Offset of the padding layer's inner nodes from the surface, as a fraction of the mean
-  // length of the node's incident hex edges. Dimensionless, (0, 1), default 0.35.
+  // Offset of the padding copies from their sheet, as a fraction of the mean length of the
+  // node's hex edges as built. Dimensionless, (0, 1), default 0.35.
   double padding_offset = 0.35;
-  // Smoothing sweeps over the nodes near fitted interfaces (each sweep visits every node of
-  // the padding layer and the next ring once).
+  // Sweeps of the along-the-surface smoothing of projected nodes (3D method only; each moves
+  // a free surface node half way to the mean of its quad neighbours, then onto the surface).
   int smoothing_sweeps = 8;
 };
 

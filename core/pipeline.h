@@ -1,7 +1,8 @@
 // The meshing pipeline: named, public stages, each separately tested and each returning its
 // figures, and a short driver (GenerateMesh) that runs them in order.
 //
-//   ValidateModel -> RecognizeShapes -> [ApplyDrmEdits] -> PlanRefinement -> BuildMesh
+//   ValidateModel -> RecognizeShapes (PrepareSolids, core/solids.h) -> [ApplyDrmEdits]
+//                 -> PlanRefinement -> BuildMesh -> FitBoundaries (core/fit_boundaries.h)
 //                 -> ImproveQuality (core/improve_quality.h) -> MeasureQuality
 //
 // Paper: Nagakura, Noguchi, Yamashita, Cingoski, "Automatic Hexahedral Mesh Generation for FEM
@@ -146,8 +147,8 @@ struct MeshResult {
 };
 
 // The driver: runs the stages above in order, timing each into quality.stage_seconds
-// ("recognize", "refine", "build", "improve", "quality"; the hook's time is the caller's to
-// report, as it overlaps "quality").
+// ("recognize", "refine", "build", "fit" (only when the model has solids), "improve",
+// "quality"; the hook's time is the caller's to report, as it overlaps "quality").
 Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options,
                                 const RunContext& ctx);
 
