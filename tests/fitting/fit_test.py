@@ -4,7 +4,7 @@ per ctest test (label `fitting`):
 
     fit_test.py --cli build/client/hexmesh [--server build/server/hexmesh-server] --work DIR CASE
 
-Meshing cases (TEAM 7 from primitives, DXF and STL; a tilted cylinder, a sphere-like STL, a
+Meshing cases (TEAM 7 from primitives, DXF and STL; a cylinder along y, a sphere-like STL, a
 wedge pole tip, a thin slanted plate) run `hexmesh mesh MODEL --local` to .msh and .vtu
 with --stats-json and check the files with tests/tools/verify_mesh.py --fit-spec: all
 hexahedra, conforming, min scaled Jacobian >= 0.3, every material volume within 0.5 % of

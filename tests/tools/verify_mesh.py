@@ -931,14 +931,18 @@ def check_drm(d, where, drm, geo, centroid, out, fails):
     compare_volumes(d, where, block_volumes(planes, drm.mat), out, fails, "DRM")
 
 
-FAR_BUBBLE_SLACK = 0.5
+# Fitted meshes away from the material interfaces: the padding sheets of extruded solids run
+# on 1.5 to 2.5 layers beyond the caps (air on both sides) and their copies are set off by
+# 0.35 of the local size, so hexes there may reach about 1.7 x the bubble size.
+FAR_BUBBLE_SLACK = 1.0
 
 
 def check_bubbles(where, model, centroid, max_edge, fails, slack=None, near=None):
     """Bubble sizes honoured: max edge <= size (1e-9 relative). Fitted meshes (near given):
     <= size * (1 + slack) for the hexes marked `near` (within two node rings of a material
-    interface, whose nodes projection and padding move), <= size * (1 + min(slack, 0.5)) for
-    the others (smoothing and quality improvement move nodes there too)."""
+    interface, whose nodes projection and padding move), <= size * (1 + min(slack, 1.0)) for
+    the others (padding sheets beyond the caps, smoothing and quality improvement move nodes
+    there too)."""
     slack = 1e-9 if slack is None else slack
     factor = np.full(len(max_edge), 1 + 1e-9)
     if near is not None:
