@@ -401,6 +401,51 @@ def case_inverted_surface(c):
 SERVER_KEYS = ("open_surface", "nan", "truncated_stl", "empty_file", "dxf_no_entities")
 
 
+def case_team7_dxf_server(c):
+    """TEAM 7 from the DXF through a real hexmesh-server on loopback: the CLI reads the DXF
+    beside the model and sends its bytes, the server meshes and streams the mesh back; the
+    written .msh is checked like the local one and must equal, byte for byte, the .msh of
+    the same model meshed --local (the service adds nothing and loses nothing)."""
+    sys.path.insert(0, os.path.join(REPO, "tests", "server"))
+    from server_banner import read_banner
+    if not c.check(c.server_bin and os.path.exists(c.server_bin), f"no server binary {c.server_bin!r}"):
+        return
+    r = subprocess.run([sys.executable, os.path.join(TEAM7, "make_team7_dxf.py"), "--out", c.work],
+                       capture_output=True, text=True, timeout=120)
+    if not c.check(r.returncode == 0, f"make_team7_dxf.py failed: {r.stderr}"):
+        return
+    model = c.path("team7_dxf.json")
+    log = open(c.path("server.log"), "w")
+    proc = subprocess.Popen([c.server_bin, "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE, stderr=log,
+                            text=True, stdin=subprocess.DEVNULL)
+    try:
+        addr = read_banner(proc, timeout=15)["listening"]
+        if not c.check(addr is not None, "the server did not start"):
+            return
+        remote, stats = c.path("remote.msh"), c.path("remote.stats.json")
+        r = c.run(["mesh", model, "--server", addr, "-q", "-o", remote, "--stats-json", stats], timeout=300)
+        if not c.check(r.returncode == 0, f"hexmesh mesh --server exited {r.returncode}: {r.stderr.strip()[-2000:]}"):
+            return
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    local = c.path("local.msh")
+    r = c.run(["mesh", model, "--local", "-q", "-o", local], timeout=300)
+    if not c.check(r.returncode == 0, f"hexmesh mesh --local exited {r.returncode}"):
+        return
+    c.check(open(remote, "rb").read() == open(local, "rb").read(), "the .msh from the server differs from the local one")
+    spec_path = c.write_json("team7_dxf_server.fit.json",
+                             {"maxVolumeError": MAX_VOLUME_ERROR, "maxDistanceRelative": MAX_DISTANCE_RELATIVE,
+                              "surfaces": team7_surfaces(), "volumes": team7_volumes(),
+                              "statsExactTolerance": 1.5e-4, "statsDistanceTolerance": 0.005})
+    v = subprocess.run([sys.executable, VERIFY, remote, "--model", model, "--stats-json", stats,
+                        "--fit-spec", spec_path, "--min-sj", str(MIN_SJ)], capture_output=True, text=True, timeout=900)
+    print(v.stdout.rstrip(), flush=True)
+    c.check(v.returncode == 0, f"verify_mesh.py failed on the server's mesh:\n{v.stderr.strip()[-4000:]}")
+    s = json.load(open(stats))
+    c.figures.update({"case": "team7_dxf_server", "hexes": s.get("hexes"), "min_sj": s.get("scaled_jacobian", {}).get("min")})
+
+
 def case_server_invalid_argument(c):
     """A few bad inputs through a real hexmesh-server on loopback: the CLI (which sends the
     files' bytes) gets INVALID_ARGUMENT (exit 67) or refuses the file itself (65); a Python
@@ -477,6 +522,7 @@ CASES = {
     "wedge": case_wedge,
     "thin_layer": case_thin_layer,
     "inverted_surface": case_inverted_surface,
+    "team7_dxf_server": case_team7_dxf_server,
     "server_invalid_argument": case_server_invalid_argument,
 }
 for _k in ("open_surface", "self_intersecting", "nan", "nan_stl", "huge", "huge_cylinder", "dxf_no_entities",
