@@ -140,7 +140,9 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
         std::to_string(out.improve.hexes_below_target_after) + " hexes stay below the scaled-Jacobian target " +
         Fixed(options.improve.target_min_sj) + " after quality improvement (min " + Fixed(out.improve.min_sj_before) +
         " -> " + Fixed(out.improve.min_sj_after) +
-        "): very thin DRM intervals stretch the base cells; fewer divisions there or moved planes (--drm) help");
+        (out.fit.solids > 0 ? "): near curved or slanted bodies the fitted padding layers can stay below it (finer bubbles along "
+                              "their surfaces help); elsewhere very thin DRM intervals stretch the base cells"
+                            : "): very thin DRM intervals stretch the base cells; fewer divisions there or moved planes (--drm) help"));
   for (std::size_t b = 0; b < out.recognition.solids.by_body.size(); ++b) {
     const PreparedSolid* solid = out.recognition.solids.by_body[b].get();
     if (solid == nullptr) continue;
