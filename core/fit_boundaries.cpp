@@ -169,6 +169,63 @@ bool AllFacesOnExactPlanes(const PreparedSolid& solid) {
   return true;
 }
 
+// Sharp features of a solid's surface for the 3D method: patches are the triangles joined
+// across edges whose normals differ by less than kSharpAngleDeg (the dihedral angle
+// below about 150 degrees is a normal difference above 30); the edges between patches are the
+// feature edges.
+constexpr double kSharpAngleDeg = 30.0;
+
+struct SurfaceFeatures {
+  std::vector<int> patch;                     // per triangle
+  std::vector<std::vector<std::uint32_t>> patch_triangles;
+  struct Edge {
+    std::uint32_t a, b;  // vertices
+    int pa, pb;          // patches, pa < pb
+  };
+  std::vector<Edge> sharp;
+  bool any() const { return !sharp.empty(); }
+};
+
+SurfaceFeatures FindFeatures(const TriangleSurface& s) {
+  SurfaceFeatures f;
+  const std::size_t nt = s.triangle_count();
+  std::vector<Eigen::Vector3d> normal(nt);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Eigen::Vector3d a = s.vertex(s.triangles[3 * t]), b = s.vertex(s.triangles[3 * t + 1]), c = s.vertex(s.triangles[3 * t + 2]);
+    normal[t] = (b - a).cross(c - a).normalized();
+  }
+  std::vector<int> parent(nt);
+  for (std::size_t t = 0; t < nt; ++t) parent[t] = static_cast<int>(t);
+  std::function<int(int)> find = [&](int i) { return parent[i] == i ? i : parent[i] = find(parent[i]); };
+  std::unordered_map<std::uint64_t, std::uint32_t> first;  // edge -> first triangle
+  std::vector<std::array<std::uint32_t, 4>> pairs;          // a, b, t0, t1
+  for (std::size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t a = s.triangles[3 * t + k], b = s.triangles[3 * t + (k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      const std::uint64_t key = (std::uint64_t{a} << 32) | b;
+      auto [it, fresh] = first.try_emplace(key, static_cast<std::uint32_t>(t));
+      if (!fresh) pairs.push_back({a, b, it->second, static_cast<std::uint32_t>(t)});
+    }
+  const double cos_sharp = std::cos(kSharpAngleDeg * 3.14159265358979323846 / 180.0);
+  for (const auto& e : pairs)
+    if (normal[e[2]].dot(normal[e[3]]) >= cos_sharp) parent[find(static_cast<int>(e[2]))] = find(static_cast<int>(e[3]));
+  std::unordered_map<int, int> id;
+  f.patch.resize(nt);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const int root = find(static_cast<int>(t));
+    auto [it, fresh] = id.try_emplace(root, static_cast<int>(id.size()));
+    f.patch[t] = it->second;
+  }
+  f.patch_triangles.resize(id.size());
+  for (std::size_t t = 0; t < nt; ++t) f.patch_triangles[f.patch[t]].push_back(static_cast<std::uint32_t>(t));
+  for (const auto& e : pairs) {
+    const int pa = f.patch[e[2]], pb = f.patch[e[3]];
+    if (pa != pb) f.sharp.push_back({e[0], e[1], std::min(pa, pb), std::max(pa, pb)});
+  }
+  return f;
+}
+
 // One face of a padding sheet, seen from both sides.
 struct SheetFace {
   std::uint32_t in_hex;
@@ -742,7 +799,118 @@ class Fitter {
       fig_.feature_nodes += feature[i];
       projected_[v] = node_solids.at(v)[0];
     }
+    SnapToFeatures(faces, nodes, node_solids, feature);
     SmoothOnSurface(faces, nodes, node_solids, target, feature);
+  }
+
+  const SurfaceFeatures& FeaturesOf(int solid) {
+    auto it = features_.find(solid);
+    if (it == features_.end()) it = features_.emplace(solid, FindFeatures(SolidOf(solid)->index->surface())).first;
+    return it->second;
+  }
+
+  // The point of patch `patch` of the solid's surface closest to p.
+  Eigen::Vector3d ClosestOnPatch(int solid, int patch, const Eigen::Vector3d& p) {
+    const SolidIndex& index = *SolidOf(solid)->index;
+    const SurfacePoint sp = index.Closest(p);
+    const SurfaceFeatures& f = FeaturesOf(solid);
+    if (f.patch[sp.triangle] == patch) return sp.point;
+    const TriangleSurface& s = index.surface();
+    Eigen::Vector3d best = sp.point;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (std::uint32_t t : f.patch_triangles[patch]) {
+      const Eigen::Vector3d q = ClosestPointOnTriangle(p, s.vertex(s.triangles[3 * t]), s.vertex(s.triangles[3 * t + 1]),
+                                                       s.vertex(s.triangles[3 * t + 2]));
+      const double d = (q - p).squaredNorm();
+      if (d < best_d) best_d = d, best = q;
+    }
+    return best;
+  }
+
+  // Sharp features of the 3D method's solids: every solid face (quad) takes the patch of the
+  // surface nearest its centre; a node whose quads all belong to one patch is kept on that
+  // patch, a node between two patches goes onto the feature edges between them, a node of
+  // three or more onto the nearest corner where their feature edges meet. So fitted nodes land
+  // on sharp edges and corners rather than across them.
+  void SnapToFeatures(const std::vector<SheetFace>& faces, const std::vector<std::uint32_t>& nodes,
+                      const std::unordered_map<std::uint32_t, std::array<int, 3>>& node_solids,
+                      std::vector<char>& feature) {
+    std::unordered_map<std::uint32_t, std::vector<int>> patches;  // node -> patches of its quads
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const int solid = solid_of_face_[i];
+      if (!FeaturesOf(solid).any()) continue;
+      const FaceKey q = FaceNodes(mesh_.hexes, faces[i].in_hex, faces[i].in_face);
+      const Eigen::Vector3d c = 0.25 * (Pos(mesh_.xyz, q[0]) + Pos(mesh_.xyz, q[1]) + Pos(mesh_.xyz, q[2]) + Pos(mesh_.xyz, q[3]));
+      const int patch = FeaturesOf(solid).patch[SolidOf(solid)->index->Closest(c).triangle];
+      for (std::uint32_t v : q) patches[v].push_back(patch);
+    }
+    if (patches.empty()) return;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const std::uint32_t v = nodes[i];
+      const auto& list = node_solids.at(v);
+      auto it = patches.find(v);
+      if (list[1] >= 0 || it == patches.end() || feature[i]) continue;  // several solids, or kept on a plane
+      std::vector<int> ps = it->second;
+      std::sort(ps.begin(), ps.end());
+      ps.erase(std::unique(ps.begin(), ps.end()), ps.end());
+      const int solid = list[0];
+      const SurfaceFeatures& f = FeaturesOf(solid);
+      const TriangleSurface& s = SolidOf(solid)->index->surface();
+      const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+      Eigen::Vector3d q = p;
+      if (ps.size() == 1) {
+        q = ClosestOnPatch(solid, ps[0], p);
+      } else {
+        // Feature edges between the node's patches; with three or more, their shared vertices.
+        double best = std::numeric_limits<double>::infinity();
+        std::unordered_map<std::uint32_t, int> pairs_at;  // vertex -> distinct patch pairs there
+        for (const auto& e : f.sharp) {
+          if (!std::binary_search(ps.begin(), ps.end(), e.pa) || !std::binary_search(ps.begin(), ps.end(), e.pb)) continue;
+          if (ps.size() == 2) {
+            const Eigen::Vector3d a = s.vertex(e.a), b = s.vertex(e.b), d = b - a;
+            const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+            const Eigen::Vector3d x = a + t * d;
+            if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
+          } else {
+            for (std::uint32_t w : {e.a, e.b}) ++pairs_at[w];
+          }
+        }
+        if (ps.size() > 2)
+          for (const auto& [w, count] : pairs_at) {
+            if (count < 3) continue;  // a corner has feature edges of three patch pairs or more
+            const Eigen::Vector3d x = s.vertex(w);
+            if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
+          }
+        if (!std::isfinite(best)) q = ClosestOnPatch(solid, ps[0], p);
+        else feature[i] = 1;
+      }
+      for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
+    }
+    // A quad with three corners on one feature edge would be flat across it (its middle
+    // corner's angle near 180 degrees): that middle corner goes back onto the quad's patch, so
+    // the feature runs along the quad's other corners there.
+    std::unordered_map<std::uint32_t, std::size_t> slot;
+    for (std::size_t i = 0; i < nodes.size(); ++i) slot[nodes[i]] = i;
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const int solid = solid_of_face_[i];
+      if (!FeaturesOf(solid).any()) continue;
+      const FaceKey q = FaceNodes(mesh_.hexes, faces[i].in_hex, faces[i].in_face);
+      int on = 0;
+      for (std::uint32_t v : q) on += feature[slot[v]];
+      if (on < 3) continue;
+      for (int k = 0; k < 4; ++k) {
+        const std::size_t m = slot[q[k]], prev = slot[q[(k + 3) % 4]], next = slot[q[(k + 1) % 4]];
+        if (!feature[m] || !feature[prev] || !feature[next]) continue;
+        const Eigen::Vector3d c = 0.25 * (Pos(mesh_.xyz, q[0]) + Pos(mesh_.xyz, q[1]) + Pos(mesh_.xyz, q[2]) + Pos(mesh_.xyz, q[3]));
+        const int patch = FeaturesOf(solid).patch[SolidOf(solid)->index->Closest(c).triangle];
+        const Eigen::Vector3d x = ClosestOnPatch(solid, patch, 0.5 * (Pos(mesh_.xyz, q[k]) + c));
+        for (int a = 0; a < 3; ++a) mesh_.xyz[3 * q[k] + a] = x[a];
+        feature[m] = 0;
+        break;
+      }
+    }
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      if (feature[i] && patches.count(nodes[i])) ++fig_.feature_nodes;
   }
 
   // The projected staircase leaves uneven quads on the surface (their corners crowd where the
@@ -1002,6 +1170,7 @@ class Fitter {
   std::vector<Extrusion> extrusion_;
   std::unordered_map<std::uint32_t, double> local_size_;
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
+  std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
 };
 
 }  // namespace

@@ -25,15 +25,9 @@
 #include "core/exact_predicates.h"
 
 namespace hexmesh {
-namespace {
-
-using detail::Orient2d;
-using detail::Orient3d;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Closest point of triangle abc to p (Voronoi regions of the vertices, edges and face).
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                   const Eigen::Vector3d& c) {
   const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
@@ -53,6 +47,19 @@ Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3
   const double denom = 1.0 / (va + vb + vc);
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
+
+namespace {
+
+Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                  const Eigen::Vector3d& c) {
+  return ClosestPointOnTriangle(p, a, b, c);
+}
+
+
+using detail::Orient2d;
+using detail::Orient3d;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Squared distance from p to the box [lo, hi] (per axis; 0 inside).
 template <int D>

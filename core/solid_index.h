@@ -36,6 +36,11 @@ struct SurfacePoint {
   std::uint32_t triangle = 0;                        // index into surface().triangles / 3
 };
 
+// The point of triangle abc closest to p (Voronoi regions of its vertices, edges and face;
+// Ericson, Real-Time Collision Detection, 5.1.5).
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                       const Eigen::Vector3d& c);
+
 class SolidIndex {
  public:
   // Takes the surface; builds the acceleration grids. O(triangles).
