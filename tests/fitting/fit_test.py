@@ -171,36 +171,36 @@ def team7_density(c, s):
     c.check(hexes.get(2, 0) >= TEAM7_PLATE / 6.67 ** 3, f"plate hexes {hexes.get(2)}: coarser than 6.67 mm")
 
 
-def case_team7_dxf(c):
-    r = subprocess.run([sys.executable, os.path.join(TEAM7, "make_team7_dxf.py"), "--out", c.work],
-                       capture_output=True, text=True, timeout=120)
+def make_team7_file(c, script, timeout):
+    """Runs examples/team7/<script> --out WORK (the DXF or STL files of TEAM 7 and their
+    model); False, with the failure recorded, when it fails."""
+    r = subprocess.run([sys.executable, os.path.join(TEAM7, script), "--out", c.work],
+                       capture_output=True, text=True, timeout=timeout)
     print(r.stdout.strip(), r.stderr.strip(), flush=True)
-    if not c.check(r.returncode == 0, f"make_team7_dxf.py failed: {r.stderr}"):
+    return c.check(r.returncode == 0, f"{script} failed: {r.stderr}")
+
+
+def team7_file_case(c, script, timeout, model, exact_tolerance, distance_tolerance):
+    """TEAM 7 from files: the files are checked against the analytic surfaces and volumes; the
+    report measures against the file's own chords (hexmesh's DXF reader turns the bulge arcs
+    into chords within 0.01 mm, the STL's are within 0.008 mm), so it is compared more loosely."""
+    if not make_team7_file(c, script, timeout):
         return
-    # hexmesh's DXF reader turns the bulge arcs into chords within 0.01 mm, and its report
-    # measures distances and takes exact volumes from those (6e-5 below the analytic coil):
-    # the report is compared more loosely here, the files against the true arcs.
-    s = mesh_and_verify(c, c.path("team7_dxf.json"),
+    s = mesh_and_verify(c, c.path(model),
                         {"surfaces": team7_surfaces(), "volumes": team7_volumes(),
-                         "statsExactTolerance": 1.5e-4, "statsDistanceTolerance": 0.005})
+                         "statsExactTolerance": exact_tolerance, "statsDistanceTolerance": distance_tolerance})
     if s:
         team7_density(c, s)
+
+
+def case_team7_dxf(c):
+    # exact volumes 6e-5 below the analytic coil (the chords)
+    team7_file_case(c, "make_team7_dxf.py", 120, "team7_dxf.json", 1.5e-4, 0.005)
 
 
 def case_team7_stl(c):
-    r = subprocess.run([sys.executable, os.path.join(TEAM7, "make_team7_stl.py"), "--out", c.work],
-                       capture_output=True, text=True, timeout=300)
-    print(r.stdout.strip(), r.stderr.strip(), flush=True)
-    if not c.check(r.returncode == 0, f"make_team7_stl.py failed: {r.stderr}"):
-        return
-    # The true surfaces are the analytic ones (the STL's chords are within 0.008 mm of them);
-    # hexmesh's report measures against the STL triangles and takes their volumes as exact:
-    # 7.5e-5 below the analytic coil volume, so the report is compared more loosely.
-    s = mesh_and_verify(c, c.path("team7_stl.json"),
-                        {"surfaces": team7_surfaces(), "volumes": team7_volumes(),
-                         "statsExactTolerance": 2e-4, "statsDistanceTolerance": 0.003})
-    if s:
-        team7_density(c, s)
+    # the STL triangles' volumes: 7.5e-5 below the analytic coil
+    team7_file_case(c, "make_team7_stl.py", 300, "team7_stl.json", 2e-4, 0.003)
 
 
 def case_cylinder(c):
@@ -410,9 +410,7 @@ def case_team7_dxf_server(c):
     from server_banner import read_banner
     if not c.check(c.server_bin and os.path.exists(c.server_bin), f"no server binary {c.server_bin!r}"):
         return
-    r = subprocess.run([sys.executable, os.path.join(TEAM7, "make_team7_dxf.py"), "--out", c.work],
-                       capture_output=True, text=True, timeout=120)
-    if not c.check(r.returncode == 0, f"make_team7_dxf.py failed: {r.stderr}"):
+    if not make_team7_file(c, "make_team7_dxf.py", 120):
         return
     model = c.path("team7_dxf.json")
     log = open(c.path("server.log"), "w")
