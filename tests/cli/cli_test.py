@@ -11,15 +11,12 @@ output (nor temporary) is left; budget_*, unwritable_* check exits 72 and 74; dr
 bad_file_* check how file bodies (file.path) are read by the CLI and how bad CAD files fail.
 Prints "N passed, M failed" and exits non-zero when a check fails.
 """
-import argparse
 import copy
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
-import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
@@ -28,7 +25,7 @@ VERIFY = os.path.join(REPO, "tests", "tools", "verify_mesh.py")
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
 from cli_runner import run_cli  # noqa: E402
-from e2e_case import CaseBase  # noqa: E402
+from e2e_case import CaseBase, run_cases  # noqa: E402
 
 EX_DATAERR, EX_BUDGET, EX_IOERR = 65, 72, 74
 
@@ -535,26 +532,7 @@ for _k in ("plane_count", "division_zero", "planes_out_of_order", "bounds_moved"
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--cli", help="the hexmesh executable")
-    ap.add_argument("--work", help="scratch directory (emptied first)")
-    ap.add_argument("--list", action="store_true", help="print the case names")
-    ap.add_argument("case", nargs="?")
-    args = ap.parse_args()
-    if args.list:
-        print("\n".join(CASES))
-        return 0
-    if args.case not in CASES or not args.cli or not args.work:
-        ap.error(f"need --cli, --work and one of: {', '.join(CASES)}")
-    shutil.rmtree(args.work, ignore_errors=True)
-    os.makedirs(args.work)
-    c = Case(os.path.abspath(args.cli), os.path.abspath(args.work))
-    try:
-        CASES[args.case](c)
-    except subprocess.TimeoutExpired as e:
-        c.check(False, f"timed out: {e}")
-    print(f"{c.passed} passed, {len(c.failed)} failed")
-    return 1 if c.failed or c.passed == 0 else 0
+    return run_cases(CASES, lambda cli, server, work: Case(cli, work))
 
 
 if __name__ == "__main__":

@@ -23,7 +23,6 @@ INVALID_ARGUMENT.
 Each meshing case prints a FIGURES line (hexes, min SJ, volume errors, distances, seconds)
 and writes figures.json in its work folder. Prints "N passed, M failed".
 """
-import argparse
 import base64
 import json
 import math
@@ -44,7 +43,7 @@ sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.join(REPO, "tests", "tools"))
 sys.path.insert(0, TEAM7)
 from cli_runner import run_cli  # noqa: E402
-from e2e_case import CaseBase  # noqa: E402
+from e2e_case import CaseBase, run_cases  # noqa: E402
 
 EX_DATAERR = 65
 CALL = 64  # + the gRPC status code
@@ -529,28 +528,7 @@ for _k in ("open_surface", "self_intersecting", "nan", "nan_stl", "huge", "huge_
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--cli", help="the hexmesh executable")
-    ap.add_argument("--server", help="the hexmesh-server executable (server_invalid_argument)")
-    ap.add_argument("--work", help="scratch directory (emptied first)")
-    ap.add_argument("--list", action="store_true", help="print the case names")
-    ap.add_argument("case", nargs="?")
-    args = ap.parse_args()
-    if args.list:
-        print("\n".join(CASES))
-        return 0
-    if args.case not in CASES or not args.cli or not args.work:
-        ap.error(f"need --cli, --work and one of: {', '.join(CASES)}")
-    shutil.rmtree(args.work, ignore_errors=True)
-    os.makedirs(args.work)
-    c = Case(os.path.abspath(args.cli), os.path.abspath(args.server) if args.server else None,
-             os.path.abspath(args.work))
-    try:
-        CASES[args.case](c)
-    except subprocess.TimeoutExpired as e:
-        c.check(False, f"timed out: {e}")
-    print(f"{c.passed} passed, {len(c.failed)} failed")
-    return 1 if c.failed or c.passed == 0 else 0
+    return run_cases(CASES, Case, server_help="the hexmesh-server executable (server cases)")
 
 
 if __name__ == "__main__":
