@@ -492,6 +492,16 @@ def case_server_invalid_argument(c):
                         if "path" in p or r"\." in p:
                             continue  # the file's name: the Python client sends only bytes and path
                         c.check(re.search(p, e.details() or "") is not None, f"{key}: details do not match {p!r}")
+            # a file body with its path but no bytes: the server never opens files
+            req = small_model({"file": {"format": "stl", "path": "coil.stl"}})
+            try:
+                list(stub.Generate(json_format.Parse(json.dumps(req), mesh_pb2.MeshRequest()), timeout=30))
+                c.check(False, "path without data: Generate accepted it")
+            except grpc.RpcError as e:
+                print(f"  path without data: {e.code().name}: {e.details()}", flush=True)
+                c.check(e.code() == grpc.StatusCode.INVALID_ARGUMENT, f"path without data: Generate returned {e.code()}")
+                c.check(re.search(r"bodies\[0\]\.file: path .*coil\.stl.* is not read by the server", e.details() or "")
+                        is not None, f"path without data: details {e.details()!r}")
             # and a good curved body through the same server
             v, t = cube((10, 10, 10), (30, 30, 30), inward=True)
             request = json_format.Parse(json.dumps(small_model({"surface": surface(v, t)})), mesh_pb2.MeshRequest())
