@@ -1020,45 +1020,55 @@ class Fitter {
             in_t[*it] = 1;
     }
     // Old faces of the touched hexes (as built) that two of them share or that lie on the box.
-    std::unordered_map<FaceKey, int, FaceKeyHash> old_count;
+    // (Sorted lists rather than hash maps: a few hundred thousand faces, scanned once.)
+    std::vector<FaceKey> old_faces;
     for (std::size_t h = 0; h < hexes_before_; ++h)
       if (in_t[h])
-        for (int f = 0; f < 6; ++f) ++old_count[Sorted(FaceNodes(original_conn_, static_cast<std::uint32_t>(h), f))];
+        for (int f = 0; f < 6; ++f) old_faces.push_back(Sorted(FaceNodes(original_conn_, static_cast<std::uint32_t>(h), f)));
+    std::sort(old_faces.begin(), old_faces.end());
+    auto old_count = [&](const FaceKey& k) {
+      const auto range = std::equal_range(old_faces.begin(), old_faces.end(), k);
+      return static_cast<int>(range.second - range.first);
+    };
     std::vector<std::uint32_t> kept_quads;
     std::vector<std::int32_t> kept_tags;
     for (std::size_t q = 0; q < mesh_.quad_count(); ++q) {
       const FaceKey k = Sorted({mesh_.quads[4 * q], mesh_.quads[4 * q + 1], mesh_.quads[4 * q + 2], mesh_.quads[4 * q + 3]});
-      auto it = old_count.find(k);
-      if (it != old_count.end() && (it->second == 2 || mesh_.boundary_tags[TagIndex(mesh_.quad_tag[q])].side >= 0))
-        continue;
+      const int count = old_count(k);
+      if (count == 2 || (count == 1 && mesh_.boundary_tags[TagIndex(mesh_.quad_tag[q])].side >= 0)) continue;
       for (int c = 0; c < 4; ++c) kept_quads.push_back(mesh_.quads[4 * q + c]);
       kept_tags.push_back(mesh_.quad_tag[q]);
     }
     struct Side {
+      FaceKey key;
       std::uint32_t hex;
       int face;
+      bool operator<(const Side& o) const { return key < o.key; }
     };
-    std::unordered_map<FaceKey, Side, FaceKeyHash> pending;
+    std::vector<Side> faces;
+    for (std::size_t h = 0; h < mesh_.hex_count(); ++h)
+      if (in_t[h])
+        for (int f = 0; f < 6; ++f)
+          faces.push_back({Sorted(FaceNodes(mesh_.hexes, static_cast<std::uint32_t>(h), f)), static_cast<std::uint32_t>(h), f});
+    std::sort(faces.begin(), faces.end());
     std::vector<std::pair<int, FaceKey>> side_faces;
     std::vector<std::pair<std::pair<int, int>, FaceKey>> interface_faces;
     const Box& dom = model_.domain.box;
-    for (std::size_t h = 0; h < mesh_.hex_count(); ++h) {
-      if (!in_t[h]) continue;
-      for (int f = 0; f < 6; ++f) {
-        const FaceKey q = FaceNodes(mesh_.hexes, static_cast<std::uint32_t>(h), f);
-        auto [it, fresh] = pending.try_emplace(Sorted(q), Side{static_cast<std::uint32_t>(h), f});
-        if (fresh) continue;
-        const Side other = it->second;
-        pending.erase(it);
-        const int ma = mesh_.hex_material[other.hex], mb = mesh_.hex_material[h];
-        if (ma == mb) continue;
-        const Side low = ma < mb ? other : Side{static_cast<std::uint32_t>(h), f};
-        interface_faces.push_back({{std::min(ma, mb), std::max(ma, mb)}, FaceNodes(mesh_.hexes, low.hex, low.face)});
+    for (std::size_t i = 0; i < faces.size();) {
+      if (i + 1 < faces.size() && faces[i + 1].key == faces[i].key) {
+        const Side& a = faces[i];
+        const Side& b = faces[i + 1];
+        const int ma = mesh_.hex_material[a.hex], mb = mesh_.hex_material[b.hex];
+        if (ma != mb) {
+          const Side& low = ma < mb ? a : b;
+          interface_faces.push_back({{std::min(ma, mb), std::max(ma, mb)}, FaceNodes(mesh_.hexes, low.hex, low.face)});
+        }
+        i += 2;
+        continue;
       }
-    }
-    for (const auto& [key, side] : pending) {
       // Seen once: on the domain box, or shared with an untouched hex (its quad was kept).
-      const FaceKey q = FaceNodes(mesh_.hexes, side.hex, side.face);
+      const FaceKey q = FaceNodes(mesh_.hexes, faces[i].hex, faces[i].face);
+      ++i;
       int axis = -1;
       double c = 0.0;
       if (!FacePlane(mesh_.xyz, q, &axis, &c)) continue;
