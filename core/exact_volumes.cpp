@@ -48,7 +48,33 @@ std::vector<Eigen::Vector3d> Vertices(const Body& body, const PreparedSolid* sol
   return out;
 }
 
+// Whether the body is convex, so that its containing all vertices of another body means
+// containing that body: boxes, cylinders, and prisms whose outline turns one way with every
+// arc bulging outwards. (Surfaces are not checked: nesting in one is left unknown.)
+bool IsConvex(const Body& body) {
+  if (std::holds_alternative<Box>(body.shape) || std::holds_alternative<Cylinder>(body.shape)) return true;
+  const Prism* p = std::get_if<Prism>(&body.shape);
+  if (p == nullptr) return false;
+  const std::size_t n = p->outline.size();
+  if (n < 3) return n == 2;  // two points joined by arcs: a circle or a lens, convex
+  double area = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a = p->outline[i];
+    const Eigen::Vector2d& b = p->outline[(i + 1) % n];
+    area += a.x() * b.y() - a.y() * b.x();
+  }
+  const double sign = area >= 0 ? 1.0 : -1.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d e1 = p->outline[(i + 1) % n] - p->outline[i];
+    const Eigen::Vector2d e2 = p->outline[(i + 2) % n] - p->outline[(i + 1) % n];
+    if (sign * (e1.x() * e2.y() - e1.y() * e2.x()) < 0) return false;
+    if (!p->bulge.empty() && sign * p->bulge[i] < 0) return false;
+  }
+  return true;
+}
+
 bool AllInside(const Body& outer, const PreparedSolid* outer_solid, const Body& inner, const PreparedSolid* inner_solid) {
+  if (!IsConvex(outer)) return false;
   for (const Eigen::Vector3d& v : Vertices(inner, inner_solid))
     if (!ClosedContains(outer, outer_solid, v)) return false;
   return true;
@@ -108,6 +134,14 @@ double BodyExactVolume(const Body& body, const PreparedSolid* solid) {
 std::vector<ExactVolume> ExactMaterialVolumes(const Model& model, const PreparedSolids& solids) {
   const std::size_t n = model.bodies.size();
   auto solid = [&](std::size_t i) { return i < solids.by_body.size() ? solids.by_body[i].get() : nullptr; };
+  // A body that reaches out of the domain is meshed clipped to it; its clipped volume is not
+  // derived here, so its material and the domain's are unknown.
+  std::vector<char> sticks_out(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Box b = SolidOrBodyBounds(model.bodies[i], solid(i));
+    for (int a = 0; a < 3; ++a)
+      if (b.min[a] < model.domain.box.min[a] || b.max[a] > model.domain.box.max[a]) sticks_out[i] = 1;
+  }
   // inside[i][j]: body j lies inside body i.
   std::vector<std::vector<Relation>> rel(n, std::vector<Relation>(n, Relation::kDisjoint));
   for (std::size_t i = 0; i < n; ++i)
@@ -152,6 +186,7 @@ std::vector<ExactVolume> ExactMaterialVolumes(const Model& model, const Prepared
       }
     }
     if (hidden) continue;  // a later body covers it whole
+    if (sticks_out[i]) known = false;
     if (!known || !subtract_maximal(later_inside, visible)) {
       ev.known = false;
       continue;
@@ -164,7 +199,9 @@ std::vector<ExactVolume> ExactMaterialVolumes(const Model& model, const Prepared
     std::vector<std::size_t> all(n);
     for (std::size_t i = 0; i < n; ++i) all[i] = i;
     ExactVolume& ev = out[model.domain.material];
-    if (!subtract_maximal(all, visible)) ev.known = false;
+    bool clipped = false;
+    for (char c : sticks_out) clipped = clipped || c;
+    if (clipped || !subtract_maximal(all, visible)) ev.known = false;
     else ev.volume += visible;
   }
   std::vector<ExactVolume> result;

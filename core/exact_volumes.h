@@ -6,9 +6,11 @@
 // later bodies inside it, which needs the bodies to be nested or disjoint: every later body
 // either lies inside i, contains i, or is disjoint from it. Pairs of rectilinear bodies are
 // decided exactly (their intersection on their face planes); a pair with a solid is decided
-// by bounds (disjoint) or by the inside test of every vertex of one in the other (closed, within
-// 1e-9 of the bounds' diagonal), which is exact for convex containers. Materials whose volume
-// depends on a pair that is neither are reported with known = false.
+// by bounds (disjoint) or, when the container is convex (a box, a cylinder, a prism whose
+// outline turns one way with outward arcs), by the inside test of every vertex of the other
+// (closed, within 1e-9 of the bounds' diagonal). Materials whose volume depends on a pair that
+// is neither, or on a body reaching out of the domain (meshed clipped), are reported with
+// known = false.
 #pragma once
 
 #include <vector>

@@ -677,7 +677,7 @@ class Fitter {
         }
         for (int k = 0; k < con.count; ++k) pos[con.axis[k]] = con.coord[k];
         const std::uint32_t c = AddNode(pos);
-        if (v < nodes_before_) local_size_[c] = LocalSize(v);
+        local_size_[c] = LocalSize(v);
         copy_of_group[g] = c;
       }
       for (std::size_t i = 0; i < hs.size(); ++i) copy_of[key(v, hs[i])] = copy_of_group[find(static_cast<int>(i))];
@@ -743,6 +743,7 @@ class Fitter {
     std::sort(nodes.begin(), nodes.end());
     std::vector<Eigen::Vector3d> target(nodes.size());
     std::vector<char> feature(nodes.size(), 0);
+    std::vector<char> constrained(nodes.size(), 0);  // kept on a plane (domain side, rectilinear interface, axis face)
     detail::ParallelChunks(nodes.size(), [&](int, std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end; ++i) {
         const std::uint32_t v = nodes[i];
@@ -750,6 +751,7 @@ class Fitter {
         const Eigen::Vector3d p = Pos(mesh_.xyz, v);
         bool in_one_plane = false;
         const NodeConstraint con = Constraints(inc, v, &in_one_plane);
+        constrained[i] = con.count > 0;
         bool on_face = false;
         if (con.count == 1 && in_one_plane) {
           // Inside a planar face of the solid: already on the true surface, unless the
@@ -799,7 +801,7 @@ class Fitter {
       fig_.feature_nodes += feature[i];
       projected_[v] = node_solids.at(v)[0];
     }
-    SnapToFeatures(faces, nodes, node_solids, feature);
+    SnapToFeatures(faces, nodes, node_solids, constrained, feature);
     SmoothOnSurface(faces, nodes, node_solids, target, feature);
   }
 
@@ -834,7 +836,7 @@ class Fitter {
   // on sharp edges and corners rather than across them.
   void SnapToFeatures(const std::vector<SheetFace>& faces, const std::vector<std::uint32_t>& nodes,
                       const std::unordered_map<std::uint32_t, std::array<int, 3>>& node_solids,
-                      std::vector<char>& feature) {
+                      const std::vector<char>& constrained, std::vector<char>& feature) {
     std::unordered_map<std::uint32_t, std::vector<int>> patches;  // node -> patches of its quads
     for (std::size_t i = 0; i < faces.size(); ++i) {
       const int solid = solid_of_face_[i];
@@ -849,7 +851,9 @@ class Fitter {
       const std::uint32_t v = nodes[i];
       const auto& list = node_solids.at(v);
       auto it = patches.find(v);
-      if (list[1] >= 0 || it == patches.end() || feature[i]) continue;  // several solids, or kept on a plane
+      // Nodes of several solids, and nodes kept on a plane (their projection in Project3D
+      // already honoured it), stay where they are.
+      if (list[1] >= 0 || it == patches.end() || feature[i] || constrained[i]) continue;
       std::vector<int> ps = it->second;
       std::sort(ps.begin(), ps.end());
       ps.erase(std::unique(ps.begin(), ps.end()), ps.end());
@@ -900,7 +904,7 @@ class Fitter {
       if (on < 3) continue;
       for (int k = 0; k < 4; ++k) {
         const std::size_t m = slot[q[k]], prev = slot[q[(k + 3) % 4]], next = slot[q[(k + 1) % 4]];
-        if (!feature[m] || !feature[prev] || !feature[next]) continue;
+        if (!feature[m] || !feature[prev] || !feature[next] || constrained[m]) continue;
         const Eigen::Vector3d c = 0.25 * (Pos(mesh_.xyz, q[0]) + Pos(mesh_.xyz, q[1]) + Pos(mesh_.xyz, q[2]) + Pos(mesh_.xyz, q[3]));
         const int patch = FeaturesOf(solid).patch[SolidOf(solid)->index->Closest(c).triangle];
         const Eigen::Vector3d x = ClosestOnPatch(solid, patch, 0.5 * (Pos(mesh_.xyz, q[k]) + c));
@@ -910,7 +914,7 @@ class Fitter {
       }
     }
     for (std::size_t i = 0; i < nodes.size(); ++i)
-      if (feature[i] && patches.count(nodes[i])) ++fig_.feature_nodes;
+      if (feature[i] && !constrained[i] && patches.count(nodes[i])) ++fig_.feature_nodes;
   }
 
   // The projected staircase leaves uneven quads on the surface (their corners crowd where the

@@ -268,7 +268,13 @@ class Refiner {
       hi = hi.cwiseMax(b.center + Eigen::Vector3d::Constant(b.radius));
     }
     const Eigen::Vector3d ext = hi - grid_lo_;
-    cell_ = std::max({2.0 * radii[radii.size() / 2], std::cbrt(ext.prod() / 1e6), 1e-300});
+    cell_ = std::max(2.0 * radii[radii.size() / 2], 1e-300);
+    for (;;) {  // at most about a million cells, whatever the shape of the bubbles' bounds
+      double cells = 1.0;
+      for (int a = 0; a < 3; ++a) cells *= std::max(1.0, std::ceil(ext[a] / cell_));
+      if (cells <= 1e6) break;
+      cell_ *= 1.26;
+    }
     for (int a = 0; a < 3; ++a) dims_[a] = std::max(1, static_cast<int>(std::ceil(ext[a] / cell_)));
     cells_.assign(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2], {});
     for (std::size_t b = 0; b < bubbles_.size(); ++b) {

@@ -5,7 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_set>
+#include <array>
+#include <set>
 
 #include "core/bubbles.h"
 
@@ -25,7 +26,7 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
   std::vector<Bubble> out;
   const std::vector<Bubble> density = AllBubbles(model);
   const double cells = std::max(1.0, options.cells_across);
-  std::unordered_set<std::uint64_t> seen;  // one bubble per cell of a grid of the sample spacing
+  std::set<std::array<std::int64_t, 4>> seen;  // one bubble per cell of a grid of the sample spacing
   for (const auto& solid : solids.by_body) {
     if (!solid) continue;
     const SolidIndex& index = *solid->index;
@@ -91,9 +92,10 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
         if (h <= size) return;
         const Eigen::Vector3d centre = p - 0.5 * t * n;
         const double step = spacing;
-        const auto q = [&](int axis) { return static_cast<std::int64_t>(std::floor(centre[axis] / step)) & 0x1fffff; };
-        const std::uint64_t key = (static_cast<std::uint64_t>(q(0)) << 42) | (static_cast<std::uint64_t>(q(1)) << 21) |
-                                  static_cast<std::uint64_t>(q(2));
+        // One bubble per cell of a grid of this step (and per step: triangles sample at
+        // steps of their own, whose grids must not share keys).
+        const auto q = [&](int axis) { return static_cast<std::int64_t>(std::floor(centre[axis] / step)); };
+        const std::array<std::int64_t, 4> key = {q(0), q(1), q(2), static_cast<std::int64_t>(std::llround(std::log2(step) * 64))};
         if (!seen.insert(key).second) return;
         // Spheres of this radius around samples `step` apart cover the part's whole
         // thickness between them.

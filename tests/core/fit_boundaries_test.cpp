@@ -382,6 +382,47 @@ TEST(FitBoundaries, BadSurfacesAreRejectedNamingTheBody) {
   EXPECT_NE(r.error().message.find("open edge"), std::string::npos) << r.error().message;
 }
 
+// An octahedron (sharp edges: the 3D method's feature snapping) that the domain box cuts: the
+// nodes on the box stay on it (every face used once lies on the box, and gets a quad), and the
+// clipped body's volume is not claimed as known.
+TEST(FitBoundaries, ASharpSolidCutByTheDomainKeepsTheBoxAndMakesNoVolumeClaim) {
+  Model m = Domain(-16, 16, 2);
+  SurfaceSolid s;
+  s.source = "inline octahedron";
+  const Eigen::Vector3d c(16, 0.3, 0.1);
+  const double r = 9;
+  const Eigen::Vector3d v[6] = {c + Eigen::Vector3d(r, 0, 0), c - Eigen::Vector3d(r, 0, 0), c + Eigen::Vector3d(0, r, 0),
+                                c - Eigen::Vector3d(0, r, 0), c + Eigen::Vector3d(0, 0, r), c - Eigen::Vector3d(0, 0, r)};
+  for (const auto& p : v) s.surface.add_vertex(p);
+  const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (const auto& t : tri) s.surface.add_triangle(t[0], t[1], t[2]);
+  m.bodies.push_back({"iron", 2, s});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_EQ(testing::CheckConformity(out->mesh, m.domain.box), "");
+  // Every face used once (on the box) has a domain-side quad.
+  std::map<std::array<std::uint32_t, 4>, int> faces;
+  static const int kFaces[6][4] = {{0, 4, 7, 3}, {1, 2, 6, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 3, 2, 1}, {4, 5, 6, 7}};
+  for (std::size_t h = 0; h < out->mesh.hex_count(); ++h)
+    for (const auto& f : kFaces) {
+      std::array<std::uint32_t, 4> k;
+      for (int i = 0; i < 4; ++i) k[i] = out->mesh.hexes[8 * h + f[i]];
+      std::sort(k.begin(), k.end());
+      ++faces[k];
+    }
+  std::set<std::array<std::uint32_t, 4>> quads;
+  for (std::size_t q = 0; q < out->mesh.quad_count(); ++q) {
+    std::array<std::uint32_t, 4> k;
+    for (int i = 0; i < 4; ++i) k[i] = out->mesh.quads[4 * q + i];
+    std::sort(k.begin(), k.end());
+    quads.insert(k);
+  }
+  std::size_t missing = 0;
+  for (const auto& [k, n] : faces) missing += n == 1 && !quads.count(k);
+  EXPECT_EQ(missing, 0u);
+  for (const MaterialVolumeError& e : out->fit.volumes) EXPECT_FALSE(e.exact_known) << "material " << e.material;
+}
+
 TEST(FitBoundaries, AnInwardSurfaceIsTurnedAndMeshed) {
   Model m = Domain(-16, 16, 3);
   m.density.bubbles.push_back({{0, 0, 0}, 14, 1.01});
