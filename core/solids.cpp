@@ -62,9 +62,8 @@ Result<PreparedSolids> PrepareSolids(const Model& model, const SolidOptions& opt
     auto report = CheckSurface(surface, options.check, ctx);
     if (!report) {
       if (report.error().code == ErrorCode::kCancelled) return report.error();
-      const SurfaceSolid* s = std::get_if<SurfaceSolid>(&body.shape);
-      const std::string from = s != nullptr && !s->source.empty() ? " (" + s->source + ")" : "";
-      return InvalidArgument(label + from + ": " + report.error().message);
+      // The message names the surface by its source already ("surface 'STL file coil.stl': ...").
+      return InvalidArgument(label + ": " + report.error().message);
     }
     solid->report = std::move(report.value());
     if (std::holds_alternative<SurfaceSolid>(body.shape)) solid->exact_volume = solid->report.signed_volume;

@@ -423,6 +423,11 @@ def case_invalid_argument(c):
     inverted = json.loads(json.dumps(SMALL))
     inverted["bodies"][0]["box"]["max"]["x"] = 10  # min.x 40 > max.x 10
     ip = c.write_json("inverted.json", inverted)
+    # The server logs a call once it has answered it, so the chunkBytes call's line may come
+    # after its client has exited: wait for it before counting.
+    deadline = time.time() + 10
+    while not s.call_lines() and time.time() < deadline:
+        time.sleep(0.05)
     before = len(s.call_lines())
     r = c.run(["mesh", ip, "--server", s.addr, "-q"])
     c.check(r.returncode == EX_DATAERR, f"invalid file with --server: exit {r.returncode}, expected 65")
