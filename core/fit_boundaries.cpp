@@ -18,7 +18,6 @@
 #include <Eigen/Geometry>
 
 #include "core/body_geometry.h"
-#include "core/flat_hash.h"
 #include "core/hex_numbering.h"
 #include "core/parallel.h"
 #include "core/quality.h"
@@ -46,13 +45,6 @@ struct Incidence {
 };
 
 using FaceKey = std::array<std::uint32_t, 4>;
-struct FaceKeyHash {
-  std::size_t operator()(const FaceKey& k) const {
-    std::uint64_t h = 0;
-    for (std::uint32_t v : k) h = detail::MixKey(h ^ v);
-    return static_cast<std::size_t>(h);
-  }
-};
 
 FaceKey FaceNodes(const std::vector<std::uint32_t>& conn, std::uint32_t h, int f) {
   const auto& fc = hex::kFaceCorners[f];
@@ -264,6 +256,9 @@ class Fitter {
     for (std::size_t h = 0; h < source_.size(); ++h) source_[h] = static_cast<std::uint32_t>(h);
     moved_node_.assign(mesh_.node_count(), 0);
     if (auto s = Label(); !s) return s.error();
+    extrusion_.assign(solids_.by_body.size(), std::nullopt);
+    for (std::size_t b = 0; b < solids_.by_body.size(); ++b)
+      if (const PreparedSolid* solid = solids_.by_body[b].get()) extrusion_[b] = DetectExtrusion(*solid->index, 0.5);
     // The solids, in body order: extruded ones in 2.5D, the others in 3D afterwards.
     std::vector<int> general;
     for (std::size_t b = 0; b < solids_.by_body.size(); ++b) {
@@ -271,12 +266,8 @@ class Fitter {
       if (solid == nullptr || AllFacesOnExactPlanes(*solid)) continue;
       if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
       ctx_.report("fit", 0.2 + 0.5 * b / solids_.by_body.size(), "fitting " + model_.bodies[b].name);
-      if (auto e = DetectExtrusion(*solid->index, 0.5)) {
-        ExtrudedSheet(static_cast<int>(b), *e);
-      } else {
-        general.push_back(static_cast<int>(b));
-        extrusion_.push_back({});
-      }
+      if (extrusion_[b]) ExtrudedSheet(static_cast<int>(b), *extrusion_[b]);
+      else general.push_back(static_cast<int>(b));
     }
     if (!general.empty()) {
       Incidence inc(mesh_.hexes, mesh_.node_count());
@@ -458,7 +449,7 @@ class Fitter {
     double reach = 1.5;
     for (std::size_t t = 0; t < solids_.by_body.size(); ++t) {
       const PreparedSolid* other = solids_.by_body[t].get();
-      if (other == nullptr || static_cast<int>(t) == body || !DetectExtrusion(*other->index, 0.5)) continue;
+      if (other == nullptr || static_cast<int>(t) == body || !extrusion_[t]) continue;
       const Box& ob = other->index->bounds();
       bool inside = true;
       for (int k = 0; k < 3; ++k) inside = inside && ob.min[k] >= bounds.min[k] && ob.max[k] <= bounds.max[k];
@@ -1181,7 +1172,7 @@ class Fitter {
   std::unordered_map<std::uint32_t, int> padded_;  // node -> sheets it was padded on
   std::vector<char> changed_hex_, moved_node_;
   std::vector<int> solid_of_face_;
-  std::vector<Extrusion> extrusion_;
+  std::vector<std::optional<Extrusion>> extrusion_;  // per body: how a solid is extruded, if it is
   std::unordered_map<std::uint32_t, double> local_size_;
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
