@@ -24,6 +24,7 @@ Each meshing case prints a FIGURES line (hexes, min SJ, volume errors, distances
 and writes figures.json in its work folder. Prints "N passed, M failed".
 """
 import base64
+import contextlib
 import json
 import math
 import os
@@ -104,11 +105,16 @@ def team7_volumes():
 
 # ----------------------------------------------------------------------------- meshing
 
+def with_bars(spec):
+    """A fit spec with the issue's bars (volume error, interface-node distance) added."""
+    return dict({"maxVolumeError": MAX_VOLUME_ERROR, "maxDistanceRelative": MAX_DISTANCE_RELATIVE}, **spec)
+
+
 def mesh_and_verify(c, model_path, spec, timeout=300, extra_verify=()):
     """Meshes to .msh + .vtu with --stats-json and runs verify_mesh.py --fit-spec on both."""
     name = os.path.splitext(os.path.basename(model_path))[0]
     msh, vtu, stats = c.path(f"{name}.msh"), c.path(f"{name}.vtu"), c.path(f"{name}.stats.json")
-    spec = dict({"maxVolumeError": MAX_VOLUME_ERROR, "maxDistanceRelative": MAX_DISTANCE_RELATIVE}, **spec)
+    spec = with_bars(spec)
     spec_path = c.write_json(f"{name}.fit.json", spec)
     r = c.run(["mesh", model_path, "--local", "-q", "-o", msh, "-o", vtu, "--stats-json", stats], timeout=timeout)
     c.figures["mesh_seconds"] = round(r.seconds, 2)
@@ -185,16 +191,16 @@ def team7_file_case(c, script, timeout, model, exact_tolerance, distance_toleran
     into chords within 0.01 mm, the STL's are within 0.008 mm), so it is compared more loosely."""
     if not make_team7_file(c, script, timeout):
         return
-    s = mesh_and_verify(c, c.path(model),
-                        {"surfaces": team7_surfaces(), "volumes": team7_volumes(),
-                         "statsExactTolerance": exact_tolerance, "statsDistanceTolerance": distance_tolerance})
+    s = mesh_and_verify(c, c.path(model), team7_spec(exact_tolerance, distance_tolerance))
     if s:
         team7_density(c, s)
 
 
+DXF_EXACT_TOLERANCE, DXF_DISTANCE_TOLERANCE = 1.5e-4, 0.005  # exact volumes 6e-5 below the analytic coil (the chords)
+
+
 def case_team7_dxf(c):
-    # exact volumes 6e-5 below the analytic coil (the chords)
-    team7_file_case(c, "make_team7_dxf.py", 120, "team7_dxf.json", 1.5e-4, 0.005)
+    team7_file_case(c, "make_team7_dxf.py", 120, "team7_dxf.json", DXF_EXACT_TOLERANCE, DXF_DISTANCE_TOLERANCE)
 
 
 def case_team7_stl(c):
@@ -400,41 +406,60 @@ def case_inverted_surface(c):
 SERVER_KEYS = ("open_surface", "nan", "truncated_stl", "empty_file", "dxf_no_entities")
 
 
-def case_team7_dxf_server(c):
-    """TEAM 7 from the DXF through a real hexmesh-server on loopback: the CLI reads the DXF
-    beside the model and sends its bytes, the server meshes and streams the mesh back; the
-    written .msh is checked like the local one and must equal, byte for byte, the .msh of
-    the same model meshed --local (the service adds nothing and loses nothing)."""
+@contextlib.contextmanager
+def loopback_server(c):
+    """A hexmesh-server on 127.0.0.1:0 for the case, its log in the work folder: yields its
+    address and process (address None, recorded as a failure, when it did not start) and stops
+    it afterwards."""
     sys.path.insert(0, os.path.join(REPO, "tests", "server"))
     from server_banner import read_banner
-    if not c.check(c.server_bin and os.path.exists(c.server_bin), f"no server binary {c.server_bin!r}"):
-        return
-    if not make_team7_file(c, "make_team7_dxf.py", 120):
-        return
-    model = c.path("team7_dxf.json")
     log = open(c.path("server.log"), "w")
     proc = subprocess.Popen([c.server_bin, "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE, stderr=log,
                             text=True, stdin=subprocess.DEVNULL)
     try:
         addr = read_banner(proc, timeout=15)["listening"]
-        if not c.check(addr is not None, "the server did not start"):
+        c.check(addr is not None, "the server did not start")
+        yield addr, proc
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        log.close()
+
+
+def team7_spec(exact_tolerance, distance_tolerance):
+    """The fit spec of a TEAM 7 model from files: analytic surfaces and volumes, and how far
+    the report (measured against the file's chords) may differ from them."""
+    return {"surfaces": team7_surfaces(), "volumes": team7_volumes(),
+            "statsExactTolerance": exact_tolerance, "statsDistanceTolerance": distance_tolerance}
+
+
+def case_team7_dxf_server(c):
+    """TEAM 7 from the DXF through a real hexmesh-server on loopback: the CLI reads the DXF
+    beside the model and sends its bytes, the server meshes and streams the mesh back; the
+    written .msh is checked like the local one and must equal, byte for byte, the .msh of
+    the same model meshed --local (the service adds nothing and loses nothing)."""
+    if not c.check(c.server_bin and os.path.exists(c.server_bin), f"no server binary {c.server_bin!r}"):
+        return
+    if not make_team7_file(c, "make_team7_dxf.py", 120):
+        return
+    model = c.path("team7_dxf.json")
+    remote, stats = c.path("remote.msh"), c.path("remote.stats.json")
+    with loopback_server(c) as (addr, _):
+        if addr is None:
             return
-        remote, stats = c.path("remote.msh"), c.path("remote.stats.json")
         r = c.run(["mesh", model, "--server", addr, "-q", "-o", remote, "--stats-json", stats], timeout=300)
         if not c.check(r.returncode == 0, f"hexmesh mesh --server exited {r.returncode}: {r.stderr.strip()[-2000:]}"):
             return
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
     local = c.path("local.msh")
     r = c.run(["mesh", model, "--local", "-q", "-o", local], timeout=300)
     if not c.check(r.returncode == 0, f"hexmesh mesh --local exited {r.returncode}"):
         return
     c.check(open(remote, "rb").read() == open(local, "rb").read(), "the .msh from the server differs from the local one")
     spec_path = c.write_json("team7_dxf_server.fit.json",
-                             {"maxVolumeError": MAX_VOLUME_ERROR, "maxDistanceRelative": MAX_DISTANCE_RELATIVE,
-                              "surfaces": team7_surfaces(), "volumes": team7_volumes(),
-                              "statsExactTolerance": 1.5e-4, "statsDistanceTolerance": 0.005})
+                             with_bars(team7_spec(DXF_EXACT_TOLERANCE, DXF_DISTANCE_TOLERANCE)))
     v = subprocess.run([sys.executable, VERIFY, remote, "--model", model, "--stats-json", stats,
                         "--fit-spec", spec_path, "--min-sj", str(MIN_SJ)], capture_output=True, text=True, timeout=900)
     print(v.stdout.rstrip(), flush=True)
@@ -447,16 +472,10 @@ def case_server_invalid_argument(c):
     """A few bad inputs through a real hexmesh-server on loopback: the CLI (which sends the
     files' bytes) gets INVALID_ARGUMENT (exit 67) or refuses the file itself (65); a Python
     client sending the same request gets INVALID_ARGUMENT with the message."""
-    sys.path.insert(0, os.path.join(REPO, "tests", "server"))
-    from server_banner import read_banner
     if not c.check(c.server_bin and os.path.exists(c.server_bin), f"no server binary {c.server_bin!r}"):
         return
-    log = open(c.path("server.log"), "w")
-    proc = subprocess.Popen([c.server_bin, "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE, stderr=log,
-                            text=True, stdin=subprocess.DEVNULL)
-    try:
-        addr = read_banner(proc, timeout=15)["listening"]
-        if not c.check(addr is not None, "the server did not start"):
+    with loopback_server(c) as (addr, proc):
+        if addr is None:
             return
         print(f"  server at {addr}, pid {proc.pid}", flush=True)
         import grpc
@@ -511,13 +530,6 @@ def case_server_invalid_argument(c):
             except grpc.RpcError as e:
                 c.check(False, f"a good inline surface (inward cube): {e.code().name}: {e.details()}")
         c.check(proc.poll() is None, "the server died")
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-        log.close()
 
 
 CASES = {
