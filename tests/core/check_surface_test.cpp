@@ -1,6 +1,7 @@
 // CheckSurface: closed, oriented, manifold, self-intersection-free surfaces; repairs and
 // their notes; and the exact predicates it rests on.
 #include "core/check_surface.h"
+#include "test_surfaces.h"
 
 #include <gtest/gtest.h>
 
@@ -21,26 +22,9 @@
 namespace hexmesh {
 namespace {
 
-// The 12 outward triangles of an axis-aligned box; vertex v = x + 2y + 4z.
-void AddBox(TriangleSurface& s, Eigen::Vector3d lo, Eigen::Vector3d hi, bool inward = false) {
-  const std::uint32_t base = static_cast<std::uint32_t>(s.vertex_count());
-  for (int v = 0; v < 8; ++v)
-    s.add_vertex(v & 1 ? hi.x() : lo.x(), v & 2 ? hi.y() : lo.y(), v & 4 ? hi.z() : lo.z());
-  const std::uint32_t f[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
-                                  {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
-  for (const auto& t : f) {
-    if (inward)
-      s.add_triangle(base + t[0], base + t[2], base + t[1]);
-    else
-      s.add_triangle(base + t[0], base + t[1], base + t[2]);
-  }
-}
+using testing::AddBox;
 
-TriangleSurface Box(Eigen::Vector3d lo = {0, 0, 0}, Eigen::Vector3d hi = {1, 1, 1}) {
-  TriangleSurface s;
-  AddBox(s, lo, hi);
-  return s;
-}
+TriangleSurface Box(Eigen::Vector3d lo = {0, 0, 0}, Eigen::Vector3d hi = {1, 1, 1}) { return testing::BoxSurface(lo, hi); }
 
 // A closed outward tetrahedron.
 void AddTetra(TriangleSurface& s, Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c, Eigen::Vector3d d) {

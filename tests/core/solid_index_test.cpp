@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/check_surface.h"
+#include "test_surfaces.h"
 #include "core/tessellate.h"
 
 namespace hexmesh {
@@ -26,25 +27,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The 12 outward triangles of an axis-aligned box (inward: a cavity).
-void AddBox(TriangleSurface& s, Eigen::Vector3d lo, Eigen::Vector3d hi, bool inward = false) {
-  const auto base = static_cast<std::uint32_t>(s.vertex_count());
-  for (int v = 0; v < 8; ++v) s.add_vertex(v & 1 ? hi.x() : lo.x(), v & 2 ? hi.y() : lo.y(), v & 4 ? hi.z() : lo.z());
-  const std::uint32_t f[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
-                                  {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
-  for (const auto& t : f) {
-    if (inward)
-      s.add_triangle(base + t[0], base + t[2], base + t[1]);
-    else
-      s.add_triangle(base + t[0], base + t[1], base + t[2]);
-  }
-}
-
-TriangleSurface BoxSurface(Eigen::Vector3d lo, Eigen::Vector3d hi) {
-  TriangleSurface s;
-  AddBox(s, lo, hi);
-  return s;
-}
+using testing::AddBox;
+using testing::BoxSurface;
 
 // |x| + |y| + |z| <= 1, subdivided `levels` times; with `sphere` the vertices are pushed
 // onto the unit sphere.

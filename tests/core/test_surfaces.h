@@ -1,0 +1,34 @@
+// Closed triangle surfaces the core tests build their solids from.
+#pragma once
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "core/triangle_surface.h"
+
+namespace hexmesh::testing {
+
+// Appends the 12 triangles of the axis-aligned box [lo, hi], outward (inward: a cavity);
+// vertex v of the box is corner x + 2y + 4z.
+inline void AddBox(TriangleSurface& s, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, bool inward = false) {
+  const auto base = static_cast<std::uint32_t>(s.vertex_count());
+  for (int v = 0; v < 8; ++v) s.add_vertex(v & 1 ? hi.x() : lo.x(), v & 2 ? hi.y() : lo.y(), v & 4 ? hi.z() : lo.z());
+  const std::uint32_t f[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                                  {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  for (const auto& t : f) {
+    if (inward)
+      s.add_triangle(base + t[0], base + t[2], base + t[1]);
+    else
+      s.add_triangle(base + t[0], base + t[1], base + t[2]);
+  }
+}
+
+// The outward surface of the box [lo, hi].
+inline TriangleSurface BoxSurface(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  TriangleSurface s;
+  AddBox(s, lo, hi);
+  return s;
+}
+
+}  // namespace hexmesh::testing
