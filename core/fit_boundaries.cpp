@@ -383,6 +383,13 @@ class Fitter {
     return size;
   }
 
+  // Moves node v to q, its local size taken first (it is measured on the mesh as built).
+  void MoveNode(std::uint32_t v, const Eigen::Vector3d& q) {
+    LocalSize(v);
+    for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
+    moved_node_[v] = 1;
+  }
+
   bool IsExactFacePlane(int solid, int axis, double c) const {
     for (const AxisFacePlane& p : SolidOf(solid)->face_planes)
       if (p.exact && p.axis == axis && p.coordinate == c) return true;
@@ -547,9 +554,7 @@ class Fitter {
     });
     for (std::size_t i = 0; i < wall_nodes.size(); ++i) {
       const std::uint32_t v = wall_nodes[i];
-      LocalSize(v);
-      for (int k = 0; k < 3; ++k) mesh_.xyz[3 * v + k] = target[i][k];
-      moved_node_[v] = 1;
+      MoveNode(v, target[i]);
       fig_.feature_nodes += feature[i];
       if (target[i][a] >= e.low && target[i][a] <= e.high) projected_[v] = body;
     }
@@ -786,9 +791,7 @@ class Fitter {
     });
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       const std::uint32_t v = nodes[i];
-      LocalSize(v);
-      for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = target[i][a];
-      moved_node_[v] = 1;
+      MoveNode(v, target[i]);
       fig_.feature_nodes += feature[i];
       projected_[v] = node_solids.at(v)[0];
     }
