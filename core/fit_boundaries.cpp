@@ -275,6 +275,7 @@ class Fitter {
       fig_.interface_quads += faces.size();
       Project3D(inc, faces);
       if (options_.padding == PaddingLayers::kBothSides) PadMaterials(inc, faces);
+      if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
     }
     if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
     ctx_.report("fit", 0.8, "rebuilding boundary quads");
@@ -995,6 +996,152 @@ class Fitter {
       // Faces as they are now (earlier materials' padding left these hexes' nodes alone).
       const int mat = m;
       PadSide(inc, list, [&, mat](std::uint32_t h) { return h < n && material[h] == mat; });
+    }
+  }
+
+  // The 3D method leaves hexes folded where the staircase met a sharp edge obliquely (quads
+  // that straddle the edge or crowd against it). Untangling by descent on the nodes of the
+  // hexes whose scaled Jacobian is below kUntangleBelow: a node inside one material moves
+  // freely; a node on one 3D solid's surface (no plane to keep) moves along the surface's
+  // tangent plane and is projected back onto the surface (so a node on a feature edge may
+  // leave it); every other node stays. The energy is the sum over the node's hexes of the
+  // squared shortfall of each corner's scaled Jacobian below kUntangleBelow (Knupp's
+  // untangling idea, on the scale-free corner measure); a move is kept only when the energy
+  // falls and the worst of the node's hexes does not get worse. ImproveQuality goes on from here.
+  static constexpr double kUntangleBelow = 0.2;
+  void Untangle3D(const std::vector<int>& general) {
+    const Incidence inc(mesh_.hexes, mesh_.node_count());
+    std::vector<char> is_general(model_.bodies.size(), 0);
+    for (int b : general) is_general[b] = 1;
+    auto hex_sj = [&](std::uint32_t h) {
+      std::array<Eigen::Vector3d, 8> c;
+      for (int k = 0; k < 8; ++k) c[k] = Pos(mesh_.xyz, mesh_.hexes[8 * h + k]);
+      return ScaledJacobian(c);
+    };
+    // Untangling energy of the hexes at v: the squared shortfall of every corner's scaled
+    // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it).
+    auto energy_at = [&](std::uint32_t v) {
+      double e = 0.0;
+      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) {
+        const std::uint32_t* hv = &mesh_.hexes[8 * *it];
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d o = Pos(mesh_.xyz, hv[c]);
+          // Edges shorter than a tenth of the corner's mean edge count as that long, so
+          // a collapsed edge (two nodes on one point) still has a gradient that parts them.
+          Eigen::Vector3d ed[3];
+          double len[3], mean = 0.0;
+          for (int k = 0; k < 3; ++k) {
+            ed[k] = Pos(mesh_.xyz, hv[hex::kCornerFrame[c][k]]) - o;
+            len[k] = ed[k].norm();
+            mean += len[k] / 3;
+          }
+          for (int k = 0; k < 3; ++k) ed[k] /= std::max({len[k], 0.1 * mean, 1e-300});
+          const double shortfall = kUntangleBelow - ed[0].dot(ed[1].cross(ed[2]));
+          if (shortfall > 0) e += shortfall * shortfall;
+        }
+      }
+      return e;
+    };
+    auto worst_at = [&](std::uint32_t v) {
+      double m = 1.0;
+      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) m = std::min(m, hex_sj(*it));
+      return m;
+    };
+    enum class Freedom { kFixed, kFree, kOnSurface };
+    std::unordered_map<std::uint32_t, Freedom> freedom;
+    auto classify = [&](std::uint32_t v) {
+      const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+      const Box& dom = model_.domain.box;
+      for (int a = 0; a < 3; ++a)
+        if (p[a] == dom.min[a] || p[a] == dom.max[a]) return Freedom::kFixed;
+      bool one = true;
+      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && one; ++it)
+        one = mesh_.hex_material[*it] == mesh_.hex_material[*inc.begin(v)];
+      if (one) return Freedom::kFree;
+      auto pr = projected_.find(v);
+      if (pr == projected_.end() || !is_general[pr->second]) return Freedom::kFixed;
+      if (Constraints(inc, v, nullptr).count > 0) return Freedom::kFixed;
+      // Only nodes of one solid's surface: every interface face at v is that solid's.
+      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+        for (int f = 0; f < 6; ++f) {
+          const FaceKey q = FaceNodes(mesh_.hexes, *it, f);
+          if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+          const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, *it, f);
+          if (o == kNone || mesh_.hex_material[o] == mesh_.hex_material[*it]) continue;
+          if (std::max(OwnerConst(*it), OwnerConst(o)) != pr->second) return Freedom::kFixed;
+        }
+      return Freedom::kOnSurface;
+    };
+    for (int round = 0; round < 4; ++round) {
+      std::vector<std::uint32_t> work;
+      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h) {
+        bool touched = changed_hex_[h] != 0;
+        for (int c = 0; c < 8 && !touched; ++c) touched = moved_node_[mesh_.hexes[8 * h + c]] != 0;
+        if (touched && hex_sj(h) < kUntangleBelow)
+          for (int c = 0; c < 8; ++c) work.push_back(mesh_.hexes[8 * h + c]);
+      }
+      std::sort(work.begin(), work.end());
+      work.erase(std::unique(work.begin(), work.end()), work.end());
+      if (work.empty()) return;
+      bool gained_any = false;
+      for (int sweep = 0; sweep < 20; ++sweep) {
+        bool gained = false;
+        double energy = 0.0, drop = 0.0;  // over the sweep's nodes: before their move, and its fall
+        for (std::uint32_t v : work) {
+          auto fr = freedom.find(v);
+          if (fr == freedom.end()) fr = freedom.emplace(v, classify(v)).first;
+          if (fr->second == Freedom::kFixed) continue;
+          const double e0 = energy_at(v);
+          if (e0 == 0.0) continue;  // every corner of its hexes reaches kUntangleBelow
+          energy += e0;
+          const double worst0 = worst_at(v);
+          const Eigen::Vector3d start = Pos(mesh_.xyz, v);
+          const double size = std::max(LocalSize(v), 1e-300);
+          const SolidIndex* surface = fr->second == Freedom::kOnSurface ? SolidOf(projected_.at(v))->index.get() : nullptr;
+          auto place = [&](Eigen::Vector3d q) {
+            if (surface) q = surface->Closest(q).point;
+            for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
+            return q;
+          };
+          Eigen::Vector3d g;
+          const double dh = 1e-4 * size;
+          for (int a = 0; a < 3; ++a) {
+            mesh_.xyz[3 * v + a] = start[a] + dh;
+            const double ep = energy_at(v);
+            mesh_.xyz[3 * v + a] = start[a] - dh;
+            const double em = energy_at(v);
+            mesh_.xyz[3 * v + a] = start[a];
+            g[a] = (ep - em) / (2 * dh);
+          }
+          // On a surface, along its tangent plane (a step off it would be projected straight
+          // back, onto the feature edge when the node lies near one).
+          if (surface) {
+            const Eigen::Vector3d n = surface->Closest(start).normal;
+            g -= g.dot(n) * n;
+          }
+          Eigen::Vector3d best_p = start;
+          if (g.norm() > 0) {
+            double t = 0.3 * size / g.norm();
+            for (int k = 0; k < 10; ++k, t *= 0.5) {
+              const Eigen::Vector3d q = place(start - t * g);
+              const double e1 = energy_at(v);
+              if (e1 < e0 - 1e-12 && worst_at(v) >= worst0) {
+                best_p = q;
+                drop += e0 - e1;
+                break;
+              }
+            }
+          }
+          for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = best_p[a];
+          if (best_p != start) {
+            gained = true;
+            moved_node_[v] = 1;
+          }
+        }
+        gained_any = gained_any || gained;
+        if (!gained || drop < 1e-3 * energy) break;  // converged
+      }
+      if (!gained_any) break;
     }
   }
 

@@ -15,12 +15,14 @@
 //   3. other solids: the interface nodes move to the closest surface point (kept on the rim
 //      of a planar axis face, or the line of two, when they lie in one), are smoothed along
 //      the surface, and every material next to the surface is padded along its connected
-//      interface;
+//      interface; then the hexes left below scaled Jacobian 0.2 are untangled (nodes inside
+//      a material move, surface nodes slide along the surface);
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
 // again for each earlier sheet through the same node). Rectilinear bodies are untouched:
 // their faces lie on the DRM planes and stay exact. A mesh without solids is left
-// bit-identical. Not captured: sharp edges of solids that are no extrusions (see README).
+// bit-identical. Not fully captured: sharp edges of solids that are no extrusions where the
+// lattice meets them obliquely (a tilted cylinder's rims keep a few inverted hexes; README).
 #pragma once
 
 #include <cstdint>
@@ -40,6 +42,11 @@ enum class PaddingLayers {
   kBothSides, // a padding layer on each side of every fitted interface (default)
 };
 
+enum class Untangling {
+  kOff,         // the 3D method's fitted nodes stay where projection and padding put them
+  kPoorHexes,   // descent on the nodes of the hexes below scaled Jacobian 0.2 (default)
+};
+
 struct FitOptions {
   PaddingLayers padding = PaddingLayers::kBothSides;
   // Offset of the padding copies from their sheet, as a fraction of the mean length of the
@@ -48,6 +55,9 @@ struct FitOptions {
   // Sweeps of the along-the-surface smoothing of projected nodes (3D method only; each moves
   // a free surface node half way to the mean of its quad neighbours, then onto the surface).
   int smoothing_sweeps = 8;
+  // After padding, the 3D method's poor hexes are untangled: nodes inside a material move
+  // freely, nodes on a solid's surface slide along it (possibly off a feature edge).
+  Untangling untangling = Untangling::kPoorHexes;
 };
 
 // Per-material volume of the mesh against the exact volume of the input solids.

@@ -106,7 +106,9 @@ class NodeOptimizer {
     double min = 1.0;   // min scaled Jacobian of the incident hexes
     double soft = 1.0;  // soft-min of the corner values that depend on the node
     // No hex that was >= the target before the stage, or is >= the current level before this
-    // move, falls below it.
+    // move, falls below it; and no hex that is not inverted becomes inverted (the soft-min
+    // trades worst hexes against each other, so without this the count of inverted ones
+    // could grow while the minimum rises).
     bool keeps_target = true;
     Eigen::Vector3d grad = Eigen::Vector3d::Zero();  // of `soft`, when asked for
   };
@@ -160,7 +162,8 @@ class NodeOptimizer {
       }
       if (collapsed) sj = 0.0;
       e.min = std::min(e.min, sj);
-      if ((l.sj0 >= target_ && sj < target_) || (l.sj_now >= level_ && sj < level_)) e.keeps_target = false;
+      if ((l.sj0 >= target_ && sj < target_) || (l.sj_now >= level_ && sj < level_) || (l.sj_now > 0 && sj <= 0))
+        e.keeps_target = false;
     }
     double sum = 0;
     for (std::size_t i = 0; i < values_.size(); ++i) {

@@ -10,9 +10,9 @@
 // quads stay on their planes and tile the same regions, and the per-material volumes (sums of
 // trilinear hex volumes = integrals over the unchanged boundary surfaces) stay exact. A move is
 // accepted only if the minimum scaled Jacobian of the node's incident hexes does not decrease
-// (and it or the smoothed minimum rises), and no hex that was at or above the target falls
-// below it: the mesh minimum never decreases and the count below the target
-// never grows. The worst hexes are raised first, in levels of 0.05 up to the target. Memory: a
+// (and it or the smoothed minimum rises), no hex that was at or above the target falls
+// below it, and no hex that is not inverted becomes inverted: the mesh minimum never
+// decreases, and neither the count below the target nor the count of inverted hexes grows. The worst hexes are raised first, in levels of 0.05 up to the target. Memory: a
 // byte per node plus the neighbourhood's own incidence. Deterministic (sequential sweeps).
 #pragma once
 

@@ -439,5 +439,53 @@ TEST(FitBoundaries, AnInwardSurfaceIsTurnedAndMeshed) {
   EXPECT_NEAR(testing::MeshMaterialVolumes(out->mesh).at(2), exact, 0.005 * exact);
 }
 
+// A cylinder whose axis is no coordinate axis: the 3D method, whose rims the lattice meets
+// obliquely. Not yet free of inverted hexes (README, status); what untangling must do there:
+// fewer and much milder inverted hexes than without it, the interface nodes still on the true
+// surface, and ImproveQuality must not add inverted hexes of its own.
+TEST(FitBoundaries, UntanglingATiltedCylinderLeavesFewerAndMilderInvertedHexes) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
+  Cylinder c;
+  c.base = {-6, -6, -9};
+  c.axis = {6, 6, 12};
+  c.radius = 5;
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions without;
+  without.fit.untangling = Untangling::kOff;
+  const auto off = GenerateMesh(m, without, {});
+  const auto on = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(off.ok()) << off.error().message;
+  ASSERT_TRUE(on.ok()) << on.error().message;
+  EXPECT_EQ(testing::CheckConformity(on->mesh, m.domain.box), "");
+  auto inverted = [](const HexMesh& mesh, double* worst) {
+    std::size_t n = 0;
+    *worst = 1.0;
+    for (double sj : ScaledJacobians(mesh)) {
+      n += sj <= 0.0;
+      *worst = std::min(*worst, sj);
+    }
+    return n;
+  };
+  double worst_off = 1.0, worst_on = 1.0;
+  const std::size_t n_off = inverted(off->mesh, &worst_off), n_on = inverted(on->mesh, &worst_on);
+  EXPECT_GT(n_off, 0u);  // the case is a hard one: without untangling hexes stay inverted
+  EXPECT_LT(n_on, n_off) << "inverted hexes with untangling " << n_on << ", without " << n_off;
+  EXPECT_GT(worst_on, worst_off + 0.1);
+  // ImproveQuality adds no inverted hex (counted by the fit stage before it ran).
+  EXPECT_LE(n_on, on->fit.inverted_after_fit);
+  EXPECT_LE(n_off, off->fit.inverted_after_fit);
+  // Surface nodes slid along the surface: the interface nodes are still on the true cylinder.
+  const HexMesh& mesh = on->mesh;
+  std::vector<char> in_iron(mesh.node_count(), 0), in_air(mesh.node_count(), 0);
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (int k = 0; k < 8; ++k) (mesh.hex_material[h] == 2 ? in_iron : in_air)[mesh.hexes[8 * h + k]] = 1;
+  const std::vector<double> size = LocalSizes(mesh);
+  double far = 0.0;
+  for (std::size_t v = 0; v < mesh.node_count(); ++v)
+    if (in_iron[v] && in_air[v]) far = std::max(far, CylinderDistance(c, mesh.node(v)) / size[v]);
+  EXPECT_LE(far, 0.01);
+}
+
 }  // namespace
 }  // namespace hexmesh
