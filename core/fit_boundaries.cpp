@@ -1072,7 +1072,7 @@ class Fitter {
         }
       return Freedom::kOnSurface;
     };
-    for (int round = 0; round < 4; ++round) {
+    for (int round = 0; round < 2; ++round) {
       std::vector<std::uint32_t> work;
       for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h) {
         bool touched = changed_hex_[h] != 0;
@@ -1084,10 +1084,15 @@ class Fitter {
       work.erase(std::unique(work.begin(), work.end()), work.end());
       if (work.empty()) return;
       bool gained_any = false;
+      // A sweep visits the nodes that moved in the last one and their neighbours.
+      std::vector<char> active(work.size(), 1), next(work.size(), 0);
       for (int sweep = 0; sweep < 20; ++sweep) {
         bool gained = false;
         double energy = 0.0, drop = 0.0;  // over the sweep's nodes: before their move, and its fall
-        for (std::uint32_t v : work) {
+        std::fill(next.begin(), next.end(), 0);
+        for (std::size_t wi = 0; wi < work.size(); ++wi) {
+          if (!active[wi]) continue;
+          const std::uint32_t v = work[wi];
           auto fr = freedom.find(v);
           if (fr == freedom.end()) fr = freedom.emplace(v, classify(v)).first;
           if (fr->second == Freedom::kFixed) continue;
@@ -1136,8 +1141,14 @@ class Fitter {
           if (best_p != start) {
             gained = true;
             moved_node_[v] = 1;
+            for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+              for (int c = 0; c < 8; ++c) {
+                const auto w = std::lower_bound(work.begin(), work.end(), mesh_.hexes[8 * *it + c]);
+                if (w != work.end() && *w == mesh_.hexes[8 * *it + c]) next[w - work.begin()] = 1;
+              }
           }
         }
+        active.swap(next);
         gained_any = gained_any || gained;
         if (!gained || drop < 1e-3 * energy) break;  // converged
       }

@@ -132,8 +132,10 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     }
     if (out.quality.scaled_jacobian.below_0 > 0)
       out.quality.warnings.push_back(std::to_string(out.quality.scaled_jacobian.below_0) +
-                                     " hexes are inverted after fitting the curved bodies; finer bubbles along "
-                                     "their surfaces help");
+                                     " hexes are inverted after fitting the curved bodies, most likely along a sharp "
+                                     "edge that the lattice meets obliquely on a solid that is no extrusion along an "
+                                     "axis (a tilted cylinder's rims: not yet captured, see the README's boundary "
+                                     "fitting); a solver will reject these hexes");
   }
   if (out.improve.hexes_below_target_after > 0)
     out.quality.warnings.push_back(
