@@ -95,13 +95,6 @@ bool FacePlane(const std::vector<double>& xyz, const FaceKey& q, int* axis, doub
   return false;
 }
 
-struct SolidFace {
-  std::uint32_t hex;        // the side that is owned by `solid` (the later owner)
-  std::uint32_t other;      // the hex across
-  int face;                 // local face of `hex`
-  int solid;                // body index of the solid whose surface it lies on
-};
-
 struct NodeConstraint {
   int count = 0;
   std::array<int, 3> axis{};

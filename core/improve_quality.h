@@ -12,8 +12,9 @@
 // accepted only if the minimum scaled Jacobian of the node's incident hexes does not decrease
 // (and it or the smoothed minimum rises), no hex that was at or above the target falls
 // below it, and no hex that is not inverted becomes inverted: the mesh minimum never
-// decreases, and neither the count below the target nor the count of inverted hexes grows. The worst hexes are raised first, in levels of 0.05 up to the target. Memory: a
-// byte per node plus the neighbourhood's own incidence. Deterministic (sequential sweeps).
+// decreases, and neither the count below the target nor the count of inverted hexes grows.
+// The worst hexes are raised first, in levels of 0.05 up to the target. Memory: a byte per
+// node plus the neighbourhood's own incidence. Deterministic (sequential sweeps).
 #pragma once
 
 #include <cstdint>
