@@ -108,6 +108,11 @@ def get(obj, *names, default=None):
     return default
 
 
+def field(obj, name, default=None):
+    """obj[name] or its camelCase spelling (protobuf JSON accepts both), else default."""
+    return get(obj, name, re.sub(r"_(\w)", lambda m: m.group(1).upper(), name), default=default)
+
+
 def num(v, default=0.0):
     return default if v is None else float(v)
 
@@ -723,13 +728,15 @@ def verify(d, args, model, stats, drm, fails, log):
         check_exact_volumes(d, where, model, out, fails)
 
     fit_spec = getattr(args, "fit", None)
+    iface = has = None
+    if fit_spec is not None or (model is not None and not model.rectilinear):
+        iface, has = interface_nodes(H, d.material, N)
     if fit_spec is not None:
-        out.fit = check_fit(d, where, fit_spec, out, stats, fails, log)
+        check_fit(d, where, fit_spec, out, stats, fails, log, iface, has, (ea, eb))
 
     if model is not None:
         near = None
         if not model.rectilinear:
-            iface, _ = interface_nodes(H, d.material, N)
             ring = np.zeros(N, dtype=bool)
             ring[H[iface[H].any(axis=1)].ravel()] = True
             near = ring[H].any(axis=1)
@@ -851,7 +858,7 @@ def compare_stats(d, where, stats, N, Hn, n_inner, eps_t, eps_g, sj, out, fails)
         ok = np.all(h >= certain) and np.all(h <= certain + maybe) and h.sum() == len(sj)
         fails.check(ok, where, f"stats scaled_jacobian.histogram {hist} != recomputed {certain.tolist()}")
     for key, t in (("below_0", 0.0), ("below_0_2", 0.2), ("below_0_5", 0.5)):
-        theirs = int(sjs.get(key, sjs.get(re.sub(r"_(\w)", lambda m: m.group(1).upper(), key), 0)))
+        theirs = int(field(sjs, key, 0))
         a, b = count_below(sj, t)
         fails.check(a <= theirs <= b, where, f"stats scaled_jacobian.{key} {theirs} != recomputed {a}")
     smats = st("materials", default=[]) or []
@@ -1150,7 +1157,6 @@ class AnalyticSurface:
     def __init__(self, spec, base_dir="."):
         self.kind = spec.get("kind")
         self.materials = [int(m) for m in spec.get("materials", [])]
-        self.label = spec.get("name", self.kind)
         k = self.kind
         if k == "box":
             self.lo, self.hi = _vec(spec["min"]), _vec(spec["max"])
@@ -1353,37 +1359,30 @@ def interface_nodes(H, material, N):
     return count >= 2, has
 
 
-def node_local_size(P, H, N):
-    """Mean length of the distinct hex edges at every node."""
-    e0 = H[:, HEX_EDGES[:, 0]].ravel().astype(np.int64)
-    e1 = H[:, HEX_EDGES[:, 1]].ravel().astype(np.int64)
-    k = np.unique(np.minimum(e0, e1) * N + np.maximum(e0, e1))
-    a, b = k // N, k % N
+def node_local_size(P, H, N, edges=None):
+    """Mean length of the distinct hex edges at every node (`edges`: their end nodes (a, b),
+    when the caller has them)."""
+    if edges is None:
+        e0 = H[:, HEX_EDGES[:, 0]].ravel().astype(np.int64)
+        e1 = H[:, HEX_EDGES[:, 1]].ravel().astype(np.int64)
+        k = np.unique(np.minimum(e0, e1) * N + np.maximum(e0, e1))
+        edges = (k // N, k % N)
+    a, b = edges
     length = np.linalg.norm(P[a] - P[b], axis=1)
     total = np.bincount(a, weights=length, minlength=N) + np.bincount(b, weights=length, minlength=N)
     deg = np.bincount(a, minlength=N) + np.bincount(b, minlength=N)
     return total / np.maximum(deg, 1)
 
 
-class FitResult:
-    def __init__(self):
-        self.interface_nodes = 0
-        self.max_distance = 0.0
-        self.max_distance_relative = 0.0
-        self.worst = None
-        self.volume_errors = {}
-
-
-def check_fit(d, where, spec, out, stats, fails, log):
-    """Interface-node distances and material volumes of a fitted mesh."""
+def check_fit(d, where, spec, out, stats, fails, log, iface, has, edges):
+    """Interface-node distances and material volumes of a fitted mesh. iface, has: from
+    interface_nodes; edges: the mesh's distinct edges (for the local sizes)."""
     P, H = d.points, d.hexes
     N = len(P)
-    res = FitResult()
-    iface, has = interface_nodes(H, d.material, N)
+    max_distance_relative = 0.0
     idx = np.flatnonzero(iface)
-    res.interface_nodes = len(idx)
     if spec.surfaces and len(idx):
-        size = node_local_size(P, H, N)[idx]
+        size = node_local_size(P, H, N, edges)[idx]
         Q = P[idx]
         best = np.full(len(idx), np.inf)
         measured = np.zeros(len(idx), dtype=bool)
@@ -1402,54 +1401,49 @@ def check_fit(d, where, spec, out, stats, fails, log):
             best = np.where(measured, best, every)
         rel = best / size
         i = int(np.argmax(rel))
-        res.max_distance_relative = float(rel[i])
-        res.max_distance = float(best.max())
-        res.worst = Q[i]
+        max_distance_relative = float(rel[i])
         bad = rel > spec.max_distance_relative
         log(f"  fit: {len(idx)} interface nodes; distance from the true surfaces max "
-            f"{res.max_distance:.4g} ({res.max_distance_relative:.4%} of the local size, at "
+            f"{float(best.max()):.4g} ({max_distance_relative:.4%} of the local size, at "
             f"{np.round(Q[i], 4).tolist()}, size {size[i]:.4g}); mean {float(rel.mean()):.3%}")
         fails.check(not bad.any(), where,
                     f"{int(bad.sum())} of {len(idx)} interface nodes are farther than "
                     f"{spec.max_distance_relative:.3%} of the local size from the true surfaces: up to "
-                    f"{res.max_distance_relative:.4%} (distance {float(best[i]):.4g}) at {Q[i].tolist()}")
+                    f"{max_distance_relative:.4%} (distance {float(best[i]):.4g}) at {Q[i].tolist()}")
     for m, exact in sorted(spec.volumes.items()):
         mine = out.volume.get(m, 0.0)
         err = (mine - exact) / exact
-        res.volume_errors[m] = err
         log(f"  fit: material {m} {d.material_names.get(m, '')!r}: volume {mine:.10g}, exact {exact:.10g}, "
             f"relative error {err:+.4%}")
         fails.check(abs(err) <= spec.max_volume_error, where,
                     f"material {m} {d.material_names.get(m, '')!r}: volume {mine!r} differs from the exact "
                     f"{exact!r} by {err:+.4%} (limit {spec.max_volume_error:.3%})")
     if stats is not None:
-        compare_fit_stats(where, stats, spec, res, out, fails)
-    return res
+        compare_fit_stats(where, stats, spec, max_distance_relative, out, fails)
 
 
-def compare_fit_stats(where, stats, spec, res, out, fails):
-    """The report's fit block against the recomputation from the file."""
+def compare_fit_stats(where, stats, spec, max_distance_relative, out, fails):
+    """The report's fit block against the recomputation from the file (max_distance_relative:
+    the recomputed largest interface-node distance relative to the local size)."""
     fit = stats.get("fit")
     if fit is None:
         fails.add(where, "the stats have no 'fit' block")
         return
-    g = lambda k, default=0.0: fit.get(k, fit.get(re.sub(r"_(\w)", lambda m: m.group(1).upper(), k), default))
-    theirs = float(g("max_distance_relative"))
+    theirs = float(field(fit, "max_distance_relative", 0.0))
     if spec.surfaces:
         fails.check(theirs <= spec.max_distance_relative, where,
                     f"stats fit.max_distance_relative {theirs!r} > {spec.max_distance_relative}")
-        fails.check(abs(theirs - res.max_distance_relative) <= spec.stats_distance_tolerance, where,
-                    f"stats fit.max_distance_relative {theirs!r} != recomputed {res.max_distance_relative!r} "
+        fails.check(abs(theirs - max_distance_relative) <= spec.stats_distance_tolerance, where,
+                    f"stats fit.max_distance_relative {theirs!r} != recomputed {max_distance_relative!r} "
                     f"(tolerance {spec.stats_distance_tolerance})")
-    vols = g("volumes", []) or []
+    vols = field(fit, "volumes", []) or []
     seen = set()
     for v in vols:
         m = int(v.get("material", 0))
         seen.add(m)
-        gv = lambda k, default=0.0: v.get(k, v.get(re.sub(r"_(\w)", lambda mm: mm.group(1).upper(), k), default))
-        mesh_v, exact_v = float(gv("mesh_volume")), float(gv("exact_volume"))
-        rel_v = float(gv("relative_error"))
-        known = bool(gv("exact_known", True))
+        mesh_v, exact_v = float(field(v, "mesh_volume", 0.0)), float(field(v, "exact_volume", 0.0))
+        rel_v = float(field(v, "relative_error", 0.0))
+        known = bool(field(v, "exact_known", True))
         fails.check(close(mesh_v, out.volume.get(m, 0.0), 1e-6), where,
                     f"stats fit.volumes material {m}: mesh_volume {mesh_v!r}, file {out.volume.get(m, 0.0)!r}")
         if known and exact_v > 0:
