@@ -19,6 +19,7 @@ namespace {
 
 using detail::Num;
 using detail::Orient2d;
+using detail::SegmentsMeet2d;
 using detail::Orient3d;
 
 constexpr std::string_view kStage = "check_surface";
@@ -49,20 +50,8 @@ int DropAxis(const double* a, const double* b, const double* c) {
   return 2;
 }
 
-bool OnSegment2(const P2& p, const P2& q, const P2& r) {  // r collinear with p, q
-  return std::min(p.c[0], q.c[0]) <= r.c[0] && r.c[0] <= std::max(p.c[0], q.c[0]) &&
-         std::min(p.c[1], q.c[1]) <= r.c[1] && r.c[1] <= std::max(p.c[1], q.c[1]);
-}
-
 bool SegmentsMeet2(const P2& p, const P2& q, const P2& a, const P2& b) {  // closed segments
-  const int d1 = Orient2d(p.c, q.c, a.c), d2 = Orient2d(p.c, q.c, b.c);
-  const int d3 = Orient2d(a.c, b.c, p.c), d4 = Orient2d(a.c, b.c, q.c);
-  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
-  if (d1 == 0 && OnSegment2(p, q, a)) return true;
-  if (d2 == 0 && OnSegment2(p, q, b)) return true;
-  if (d3 == 0 && OnSegment2(a, b, p)) return true;
-  if (d4 == 0 && OnSegment2(a, b, q)) return true;
-  return false;
+  return SegmentsMeet2d(p.c, q.c, a.c, b.c);
 }
 
 bool InTriangle2(const P2& p, const P2& a, const P2& b, const P2& c) {  // abc counterclockwise

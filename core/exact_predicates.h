@@ -115,6 +115,23 @@ inline int Orient2d(const double* a, const double* b, const double* c) {
   return Orient2dExact(a, b, c);
 }
 
+// Whether r, known to be collinear with p and q, lies within the closed segment [p, q]
+// (2D points as pointers to (u, v)).
+inline bool WithinSegment2d(const double* p, const double* q, const double* r) {
+  return std::min(p[0], q[0]) <= r[0] && r[0] <= std::max(p[0], q[0]) && std::min(p[1], q[1]) <= r[1] &&
+         r[1] <= std::max(p[1], q[1]);
+}
+
+// Whether the closed 2D segments [p, q] and [a, b] share a point (a proper crossing, or an
+// end point on the other segment). Exact.
+inline bool SegmentsMeet2d(const double* p, const double* q, const double* a, const double* b) {
+  const int d1 = Orient2d(p, q, a), d2 = Orient2d(p, q, b);
+  const int d3 = Orient2d(a, b, p), d4 = Orient2d(a, b, q);
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+  return (d1 == 0 && WithinSegment2d(p, q, a)) || (d2 == 0 && WithinSegment2d(p, q, b)) ||
+         (d3 == 0 && WithinSegment2d(a, b, p)) || (d4 == 0 && WithinSegment2d(a, b, q));
+}
+
 inline int Orient3dExact(const double* a, const double* b, const double* c, const double* d) {
   // Usually the differences to d are exact: then det [a-d; b-d; c-d] is 6 products.
   double m[9];

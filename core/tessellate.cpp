@@ -19,6 +19,7 @@ namespace {
 
 using detail::Num;
 using detail::Orient2d;
+using detail::SegmentsMeet2d;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -49,22 +50,6 @@ double BulgeOf(const Prism& p, std::size_t i) { return p.bulge.empty() ? 0.0 : p
 bool IsSimple(const std::vector<Eigen::Vector2d>& p) {
   const std::size_t n = p.size();
   if (n < 3) return false;
-  const auto on_segment = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
-    // c collinear with a, b: whether it lies within the closed segment.
-    return std::min(a.x(), b.x()) <= c.x() && c.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= c.y() &&
-           c.y() <= std::max(a.y(), b.y());
-  };
-  const auto touch = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
-                         const Eigen::Vector2d& d) {
-    const int d1 = Orient2d(a.data(), b.data(), c.data()), d2 = Orient2d(a.data(), b.data(), d.data());
-    const int d3 = Orient2d(c.data(), d.data(), a.data()), d4 = Orient2d(c.data(), d.data(), b.data());
-    if (d1 * d2 < 0 && d3 * d4 < 0) return true;
-    if (d1 == 0 && on_segment(a, b, c)) return true;
-    if (d2 == 0 && on_segment(a, b, d)) return true;
-    if (d3 == 0 && on_segment(c, d, a)) return true;
-    if (d4 == 0 && on_segment(c, d, b)) return true;
-    return false;
-  };
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   const auto lo = [&](std::size_t i) { return std::min(p[i].x(), p[(i + 1) % n].x()); };
@@ -88,7 +73,7 @@ bool IsSimple(const std::vector<Eigen::Vector2d>& p) {
         if (Orient2d(s.data(), m.data(), e.data()) == 0 && (s - m).dot(e - m) > 0) return false;
         continue;
       }
-      if (touch(a, b, c, d)) return false;
+      if (SegmentsMeet2d(a.data(), b.data(), c.data(), d.data())) return false;
     }
   }
   return true;

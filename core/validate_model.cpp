@@ -44,25 +44,8 @@ Status CheckBox(const std::string& field, const Box& b) {
 
 std::string Point(const Eigen::Vector2d& p) { return "(" + Num(p.x()) + ", " + Num(p.y()) + ")"; }
 
-// Is p, known to be collinear with [a, b], within the segment (closed)?
-bool WithinSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
-  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= p.y() &&
-         p.y() <= std::max(a.y(), b.y());
-}
-
 int Orient(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   return detail::Orient2d(a.data(), b.data(), c.data());
-}
-
-// Do the closed straight segments [a0,a1] and [b0,b1] share a point? Exact (orientation
-// predicates), for any directions.
-bool SegmentsTouch(const Eigen::Vector2d& a0, const Eigen::Vector2d& a1, const Eigen::Vector2d& b0,
-                   const Eigen::Vector2d& b1) {
-  const int o1 = Orient(a0, a1, b0), o2 = Orient(a0, a1, b1);
-  const int o3 = Orient(b0, b1, a0), o4 = Orient(b0, b1, a1);
-  if (o1 * o2 < 0 && o3 * o4 < 0) return true;  // a proper crossing
-  return (o1 == 0 && WithinSegment(a0, a1, b0)) || (o2 == 0 && WithinSegment(a0, a1, b1)) ||
-         (o3 == 0 && WithinSegment(b0, b1, a0)) || (o4 == 0 && WithinSegment(b0, b1, a1));
 }
 
 constexpr double kMaxBulge = 1e3;
@@ -138,7 +121,7 @@ Status CheckPrism(const std::string& field, const Prism& p) {
     const Eigen::Vector2d& a2 = o[(i + 2) % n];
     // Two straight edges, collinear, the middle point not between the others: the next edge
     // runs back over this one. (An arc and a straight edge along its chord meet at an angle.)
-    if (bulge(i) == 0.0 && bulge((i + 1) % n) == 0.0 && Orient(a0, a1, a2) == 0 && !WithinSegment(a0, a2, a1))
+    if (bulge(i) == 0.0 && bulge((i + 1) % n) == 0.0 && Orient(a0, a1, a2) == 0 && !detail::WithinSegment2d(a0.data(), a2.data(), a1.data()))
       return InvalidArgument(field + ".outline[" + std::to_string((i + 1) % n) +
                              "]: the outline folds back on itself at " + Point(a1) +
                              " (self-intersecting)");
@@ -146,7 +129,7 @@ Status CheckPrism(const std::string& field, const Prism& p) {
       if (i == 0 && j == n - 1) continue;  // adjacent through the closing edge
       const Eigen::Vector2d& b0 = o[j];
       const Eigen::Vector2d& b1 = o[(j + 1) % n];
-      if (SegmentsTouch(a0, a1, b0, b1))
+      if (detail::SegmentsMeet2d(a0.data(), a1.data(), b0.data(), b1.data()))
         return InvalidArgument(field + ".outline is self-intersecting: edge " + std::to_string(i) +
                                " " + Point(a0) + " -> " + Point(a1) + " meets edge " +
                                std::to_string(j) + " " + Point(b0) + " -> " + Point(b1) +
