@@ -26,7 +26,6 @@ bool OutlineContains(const std::vector<Eigen::Vector2d>& poly, double u, double 
   return inside;
 }
 
-double BulgeOf(const Prism& p, std::size_t i) { return i < p.bulge.size() ? p.bulge[i] : 0.0; }
 
 // Grows [lo, hi] by the edge from a to b with the given bulge: its end points and, for an
 // arc, the extreme points (+-u, +-v) of its circle that the arc passes.
@@ -63,7 +62,7 @@ bool EdgeIsAxisParallelLine(const Prism& p, std::size_t i, int* normal_coordinat
   const std::size_t n = p.outline.size();
   const Eigen::Vector2d& a = p.outline[i];
   const Eigen::Vector2d& b = p.outline[(i + 1) % n];
-  if (BulgeOf(p, i) != 0.0) return false;
+  if (p.bulge_at(i) != 0.0) return false;
   if (a.x() == b.x()) {
     *normal_coordinate = 0;  // a u = const edge: a face normal to u
     return true;
@@ -93,7 +92,7 @@ Box BodyBounds(const Body& body) {
     const int a = static_cast<int>(p->axis), ua = PrismUAxis(p->axis), va = PrismVAxis(p->axis);
     Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
     const std::size_t n = p->outline.size();
-    for (std::size_t i = 0; i < n; ++i) GrowEdgeBounds(p->outline[i], p->outline[(i + 1) % n], BulgeOf(*p, i), lo, hi);
+    for (std::size_t i = 0; i < n; ++i) GrowEdgeBounds(p->outline[i], p->outline[(i + 1) % n], p->bulge_at(i), lo, hi);
     box.min[a] = p->low;
     box.max[a] = p->high;
     box.min[ua] = lo.x();

@@ -34,6 +34,9 @@ struct Prism {
   double high = 0.0;
   std::vector<Eigen::Vector2d> outline;
   std::vector<double> bulge;  // empty, or one per outline point
+
+  // The bulge of the edge from outline point i to the next (0, straight, when none is given).
+  double bulge_at(std::size_t i) const { return i < bulge.size() ? bulge[i] : 0.0; }
 };
 
 // A circular cylinder in any orientation: base centre, axis (direction and length), radius.

@@ -19,13 +19,16 @@ std::string BodyLabel(const Body& body, std::size_t i) {
 bool IsRectilinear(const Body& body) {
   if (std::holds_alternative<Box>(body.shape)) return true;
   const Prism* p = std::get_if<Prism>(&body.shape);
-  if (p == nullptr) return false;
-  for (double b : p->bulge)
+  return p != nullptr && IsRectilinear(*p);
+}
+
+bool IsRectilinear(const Prism& prism) {
+  for (double b : prism.bulge)
     if (b != 0.0) return false;
-  const std::size_t n = p->outline.size();
+  const std::size_t n = prism.outline.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d& a = p->outline[i];
-    const Eigen::Vector2d& b = p->outline[(i + 1) % n];
+    const Eigen::Vector2d& a = prism.outline[i];
+    const Eigen::Vector2d& b = prism.outline[(i + 1) % n];
     if (a.x() != b.x() && a.y() != b.y()) return false;  // slanted
   }
   return true;

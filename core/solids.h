@@ -20,6 +20,8 @@ namespace hexmesh {
 // Whether the body is meshed exactly on DRM planes (a box, or a prism whose edges are all
 // straight and axis-parallel) rather than fitted as a solid.
 bool IsRectilinear(const Body& body);
+// The prism's case: every edge straight (bulge 0) and axis-parallel.
+bool IsRectilinear(const Prism& prism);
 
 struct PreparedSolid {
   int body_index = 0;

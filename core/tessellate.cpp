@@ -43,7 +43,6 @@ int SegmentsPerCircle(double r, const TessellateOptions& o) {
   return static_cast<int>(n);
 }
 
-double BulgeOf(const Prism& p, std::size_t i) { return p.bulge.empty() ? 0.0 : p.bulge[i]; }
 
 // Whether the closed polygon is simple: consecutive edges meet only in their shared point,
 // others not at all. Exact (orientation predicates); edges pruned by a sweep over u.
@@ -98,7 +97,7 @@ Result<Outline> MakeOutline(const Prism& prism, const TessellateOptions& options
     const auto& q = prism.outline[i];
     if (!std::isfinite(q.x()) || !std::isfinite(q.y()))
       return InvalidArgument("prism outline: point " + std::to_string(i) + " is not finite");
-    const double b = BulgeOf(prism, i);
+    const double b = prism.bulge_at(i);
     if (!std::isfinite(b) || std::fabs(b) > 1e3)
       return InvalidArgument("prism outline: bulge[" + std::to_string(i) + "] = " + Num(b) +
                              " must be finite with |bulge| <= 1e3");
@@ -110,7 +109,7 @@ Result<Outline> MakeOutline(const Prism& prism, const TessellateOptions& options
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d a = prism.outline[i], b = prism.outline[(i + 1) % n];
     out.points.push_back(a);
-    const double bulge = BulgeOf(prism, i);
+    const double bulge = prism.bulge_at(i);
     if (bulge == 0.0) continue;
     const double theta = 4.0 * std::atan(bulge);  // signed included angle, |theta| < 2 pi
     const Eigen::Vector2d d = b - a;
@@ -154,7 +153,7 @@ double OutlineArea(const Prism& prism) {
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d p = prism.outline[i] - o, q = prism.outline[(i + 1) % n] - o;
     twice += p.x() * q.y() - p.y() * q.x();
-    const double bulge = i < prism.bulge.size() ? prism.bulge[i] : 0.0;
+    const double bulge = prism.bulge_at(i);
     if (bulge == 0.0) continue;
     const double theta = 4.0 * std::atan(bulge);
     const double len = (q - p).norm();

@@ -72,23 +72,16 @@ Status CheckPrism(const std::string& field, const Prism& p) {
   if (!p.bulge.empty() && p.bulge.size() != n)
     return InvalidArgument(field + ": " + std::to_string(p.bulge.size()) + " bulge values for " +
                            std::to_string(n) + " outline points (give one per point, or none)");
-  auto bulge = [&p](std::size_t i) { return i < p.bulge.size() ? p.bulge[i] : 0.0; };
   for (std::size_t i = 0; i < n; ++i) {
     const std::string f = field + ".outline[" + std::to_string(i) + "]";
     if (auto s = CheckFinite(f + ".u", o[i].x()); !s) return s;
     if (auto s = CheckFinite(f + ".v", o[i].y()); !s) return s;
-    if (auto s = CheckFinite(f + ".bulge", bulge(i)); !s) return s;
-    if (std::abs(bulge(i)) > kMaxBulge)
-      return InvalidArgument(f + ".bulge: " + Num(bulge(i)) + " is out of range; |bulge| <= " + Num(kMaxBulge) +
+    if (auto s = CheckFinite(f + ".bulge", p.bulge_at(i)); !s) return s;
+    if (std::abs(p.bulge_at(i)) > kMaxBulge)
+      return InvalidArgument(f + ".bulge: " + Num(p.bulge_at(i)) + " is out of range; |bulge| <= " + Num(kMaxBulge) +
                              " (tan of a quarter of the arc's angle: 1 is a half circle)");
   }
-  bool rectilinear = true;
-  for (std::size_t i = 0; i < n && rectilinear; ++i) {
-    const Eigen::Vector2d& a = o[i];
-    const Eigen::Vector2d& b = o[(i + 1) % n];
-    rectilinear = bulge(i) == 0.0 && (a.x() == b.x() || a.y() == b.y());
-  }
-  if (!rectilinear) {
+  if (!IsRectilinear(p)) {
     if (auto s = CheckSolidMagnitude(field + ".low", p.low); !s) return s;
     if (auto s = CheckSolidMagnitude(field + ".high", p.high); !s) return s;
     for (std::size_t i = 0; i < n; ++i) {
@@ -100,7 +93,7 @@ Status CheckPrism(const std::string& field, const Prism& p) {
   // Two points close an outline only with an arc: a circle or lens (two arcs on opposite
   // sides of the chord), a half disc (an arc and the chord) or a crescent (two arcs of
   // different curvature on one side). Straight, or the same arc there and back, is flat.
-  const bool two_arcs = n == 2 && bulge(0) + bulge(1) != 0.0;
+  const bool two_arcs = n == 2 && p.bulge_at(0) + p.bulge_at(1) != 0.0;
   if (n < 3 && !two_arcs)
     return InvalidArgument(field + ".outline has " + std::to_string(n) +
                            " points; a closed outline needs at least 3 (4 when rectilinear), or 2 joined by "
@@ -121,7 +114,8 @@ Status CheckPrism(const std::string& field, const Prism& p) {
     const Eigen::Vector2d& a2 = o[(i + 2) % n];
     // Two straight edges, collinear, the middle point not between the others: the next edge
     // runs back over this one. (An arc and a straight edge along its chord meet at an angle.)
-    if (bulge(i) == 0.0 && bulge((i + 1) % n) == 0.0 && Orient(a0, a1, a2) == 0 && !detail::WithinSegment2d(a0.data(), a2.data(), a1.data()))
+    if (p.bulge_at(i) == 0.0 && p.bulge_at((i + 1) % n) == 0.0 && Orient(a0, a1, a2) == 0 &&
+        !detail::WithinSegment2d(a0.data(), a2.data(), a1.data()))
       return InvalidArgument(field + ".outline[" + std::to_string((i + 1) % n) +
                              "]: the outline folds back on itself at " + Point(a1) +
                              " (self-intersecting)");
@@ -133,7 +127,7 @@ Status CheckPrism(const std::string& field, const Prism& p) {
         return InvalidArgument(field + ".outline is self-intersecting: edge " + std::to_string(i) +
                                " " + Point(a0) + " -> " + Point(a1) + " meets edge " +
                                std::to_string(j) + " " + Point(b0) + " -> " + Point(b1) +
-                               (bulge(i) != 0.0 || bulge(j) != 0.0 ? " (arcs are checked by their chords)" : ""));
+                               (p.bulge_at(i) != 0.0 || p.bulge_at(j) != 0.0 ? " (arcs are checked by their chords)" : ""));
     }
   }
   return {};
