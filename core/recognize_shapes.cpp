@@ -28,6 +28,8 @@ int BaseDivisions(double length, double base_size) {
 std::vector<int> BlockMaterials(const Model& model, const std::array<std::vector<double>, 3>& planes) {
   const std::size_t nx = planes[0].size() - 1, ny = planes[1].size() - 1, nz = planes[2].size() - 1;
   std::vector<int> mat(nx * ny * nz, model.domain.material);
+  std::vector<char> rectilinear(model.bodies.size());  // once per body, not per block
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) rectilinear[b] = IsRectilinear(model.bodies[b]);
   for (std::size_t k = 0; k < nz; ++k)
     for (std::size_t j = 0; j < ny; ++j)
       for (std::size_t i = 0; i < nx; ++i) {
@@ -35,8 +37,8 @@ std::vector<int> BlockMaterials(const Model& model, const std::array<std::vector
                                 0.5 * (planes[1][j] + planes[1][j + 1]),
                                 0.5 * (planes[2][k] + planes[2][k + 1]));
         int m = model.domain.material;
-        for (const Body& body : model.bodies)  // later bodies override earlier ones
-          if (IsRectilinear(body) && BodyContains(body, c)) m = body.material;
+        for (std::size_t b = 0; b < model.bodies.size(); ++b)  // later bodies override earlier ones
+          if (rectilinear[b] && BodyContains(model.bodies[b], c)) m = model.bodies[b].material;
         mat[i + nx * (j + ny * k)] = m;
       }
   return mat;

@@ -168,6 +168,8 @@ Status CheckSurfaceShape(const std::string& field, const SurfaceSolid& solid) {
     return InvalidArgument(named + ": triangles has " + std::to_string(t.triangles.size()) +
                            " indices, not a multiple of 3 (3 per triangle)");
   for (std::size_t i = 0; i < t.vertices.size(); ++i) {
+    // The messages are made only for a bad coordinate (a file surface has millions of them).
+    if (std::isfinite(t.vertices[i]) && std::abs(t.vertices[i]) <= kMaxSolidCoordinate) continue;
     const std::string f = field + ".vertices[" + std::to_string(i) + "] (vertex " + std::to_string(i / 3) + ", " +
                           kAxisName[i % 3] + ")";
     const std::string in = solid.source.empty() ? "" : " in " + solid.source;
