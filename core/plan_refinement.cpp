@@ -52,8 +52,10 @@ class Refiner {
   // Initial refinement by size. Returns false on budget or cancel (error_ set).
   bool RefineBySize() {
     const auto& n = plan_.grid.n;
-    std::vector<int> all(bubbles_.size());
-    for (std::size_t b = 0; b < all.size(); ++b) all[b] = static_cast<int>(b);
+    // Each base cell starts from the bubbles the index finds meeting it (the same ones Visit
+    // would keep of all; thin parts can add hundreds of thousands of bubbles).
+    std::vector<const Bubble*> meeting;
+    std::vector<int> candidates;
     for (int k = 0; k < n[2]; ++k) {
       if (ctx_.cancelled()) return Fail(Cancelled("cancelled during refinement"));
       ctx_.report("refine", 0.5 * k / n[2], "refining by bubble sizes");
@@ -61,7 +63,11 @@ class Refiner {
         for (int i = 0; i < n[0]; ++i) {
           Eigen::Vector3d lo, hi;
           CellBox(plan_, 0, i, j, k, &lo, &hi);
-          if (!Visit(0, i, j, k, lo, hi, all)) return false;
+          meeting.clear();
+          BubblesMeeting(lo, hi, &meeting);
+          candidates.clear();
+          for (const Bubble* b : meeting) candidates.push_back(static_cast<int>(b - bubbles_.data()));
+          if (!Visit(0, i, j, k, lo, hi, candidates)) return false;
         }
     }
     return true;
