@@ -7,6 +7,7 @@
 #include <map>
 
 #include "core/body_geometry.h"
+#include "core/triangulate_polygon.h"
 
 namespace hexmesh {
 namespace {
@@ -57,13 +58,7 @@ bool IsConvex(const Body& body) {
   if (p == nullptr) return false;
   const std::size_t n = p->outline.size();
   if (n < 3) return n == 2;  // two points joined by arcs: a circle or a lens, convex
-  double area = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d& a = p->outline[i];
-    const Eigen::Vector2d& b = p->outline[(i + 1) % n];
-    area += a.x() * b.y() - a.y() * b.x();
-  }
-  const double sign = area >= 0 ? 1.0 : -1.0;
+  const double sign = PolygonSignedArea(p->outline) >= 0 ? 1.0 : -1.0;
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d e1 = p->outline[(i + 1) % n] - p->outline[i];
     const Eigen::Vector2d e2 = p->outline[(i + 2) % n] - p->outline[(i + 1) % n];

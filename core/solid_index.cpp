@@ -50,11 +50,6 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
 
 namespace {
 
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                  const Eigen::Vector3d& c) {
-  return ClosestPointOnTriangle(p, a, b, c);
-}
-
 
 using detail::Orient2d;
 using detail::Orient3d;
@@ -373,7 +368,6 @@ struct RayTriangle {
   double a[3], b[3], c[3];
   double max_z;
   int orient;
-  std::uint32_t index;
 };
 
 // Sign of orient2d(a, b, p + delta) for delta = (e^2, e^3), e -> 0 (a != b in xy).
@@ -465,7 +459,6 @@ SolidIndex::SolidIndex(TriangleSurface surface) : impl_(std::make_unique<Impl>()
       }
       r.max_z = std::max({a.z(), b.z(), c.z()});
       r.orient = o;
-      r.index = static_cast<std::uint32_t>(t);
       m.ray.push_back(r);
     }
   }
@@ -599,7 +592,7 @@ SurfacePoint SolidIndex::Closest(const Eigen::Vector3d& p) const {
         if (t == best_t && best2 < kInf) return;  // another piece of the best triangle
         const Eigen::Vector3d a = m.V(t, 0), b = m.V(t, 1), c = m.V(t, 2);
         if (BoxDist2<3>(p, a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)) >= best2) return;
-        const Eigen::Vector3d q = ClosestOnTriangle(p, a, b, c);
+        const Eigen::Vector3d q = ClosestPointOnTriangle(p, a, b, c);
         const double d2 = (q - p).squaredNorm();
         if (d2 < best2 || (d2 == best2 && t < best_t)) {
           best2 = d2;

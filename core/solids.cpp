@@ -43,7 +43,6 @@ Result<PreparedSolids> PrepareSolids(const Model& model, const SolidOptions& opt
     if (ctx.cancelled()) return Cancelled("cancelled while preparing solids");
     const std::string label = BodyLabel(body, i);
     auto solid = std::make_shared<PreparedSolid>();
-    solid->body_index = static_cast<int>(i);
     TriangleSurface surface;
     if (const Prism* p = std::get_if<Prism>(&body.shape)) {
       auto t = TessellatePrism(*p, options.tessellate);

@@ -24,7 +24,6 @@ bool IsRectilinear(const Body& body);
 bool IsRectilinear(const Prism& prism);
 
 struct PreparedSolid {
-  int body_index = 0;
   std::shared_ptr<const SolidIndex> index;  // shared: Recognition is copied
   SurfaceReport report;                     // of CheckSurface (repairs, flipped, ...)
   double exact_volume = 0.0;                // of the true shape (arcs exact), > 0
@@ -35,11 +34,6 @@ struct PreparedSolid {
 // One entry per body; null for rectilinear bodies.
 struct PreparedSolids {
   std::vector<std::shared_ptr<const PreparedSolid>> by_body;
-  bool empty() const {
-    for (const auto& s : by_body)
-      if (s) return false;
-    return true;
-  }
 };
 
 struct SolidOptions {
