@@ -44,6 +44,21 @@ int SegmentsPerCircle(double r, const TessellateOptions& o) {
 }
 
 
+// The triangles of an extruded ring of n vertices (0..n-1 at the bottom, n..2n-1 at the top,
+// counter-clockwise seen from +axis), given the bottom ring's cap triangulation: both caps
+// facing outwards, and the walls (outward is to the right of a ccw edge).
+void AddCapsAndWalls(const std::vector<std::array<std::uint32_t, 3>>& cap, std::uint32_t n, TriangleSurface& s) {
+  for (const auto& c : cap) {
+    s.add_triangle(c[0], c[2], c[1]);              // bottom, facing -axis
+    s.add_triangle(n + c[0], n + c[1], n + c[2]);  // top, facing +axis
+  }
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint32_t j = (i + 1) % n;
+    s.add_triangle(i, j, n + j);
+    s.add_triangle(i, n + j, n + i);
+  }
+}
+
 // Whether the closed polygon is simple: consecutive edges meet only in their shared point,
 // others not at all. Exact (orientation predicates); edges pruned by a sweep over u.
 bool IsSimple(const std::vector<Eigen::Vector2d>& p) {
@@ -190,15 +205,7 @@ Result<Tessellation> TessellatePrism(const Prism& prism, const TessellateOptions
   if (!TriangulatePolygon(poly, cap))
     return InvalidArgument("prism outline: the cap could not be triangulated (not a simple polygon)");
   s.triangles.reserve(3 * (2 * cap.size() + 2 * n));
-  for (const auto& c : cap) {
-    s.add_triangle(c[0], c[2], c[1]);              // bottom, facing -axis
-    s.add_triangle(n + c[0], n + c[1], n + c[2]);  // top, facing +axis
-  }
-  for (std::uint32_t i = 0; i < n; ++i) {  // walls: outward is to the right of a ccw edge
-    const std::uint32_t j = (i + 1) % n;
-    s.add_triangle(i, j, n + j);
-    s.add_triangle(i, n + j, n + i);
-  }
+  AddCapsAndWalls(cap, n, s);
   t.exact_volume = OutlineArea(prism) * (prism.high - prism.low);
   t.max_deviation = outline->max_deviation;
   return t;
@@ -257,16 +264,7 @@ Result<Tessellation> TessellateCylinder(const Cylinder& cyl, const TessellateOpt
   // fan of slivers around one vertex).
   std::vector<std::array<std::uint32_t, 3>> cap;
   if (!TriangulatePolygon(circle, cap)) return Internal("cylinder: the cap polygon could not be triangulated");
-  const auto un = static_cast<std::uint32_t>(n);
-  for (const auto& c : cap) {
-    s.add_triangle(c[0], c[2], c[1]);
-    s.add_triangle(un + c[0], un + c[1], un + c[2]);
-  }
-  for (std::uint32_t i = 0; i < un; ++i) {
-    const std::uint32_t j = (i + 1) % un;
-    s.add_triangle(i, j, un + j);
-    s.add_triangle(i, un + j, un + i);
-  }
+  AddCapsAndWalls(cap, static_cast<std::uint32_t>(n), s);
   t.exact_volume = kPi * r * r * len;
   t.max_deviation = r * (1.0 - std::cos(kPi / n));
   return t;
