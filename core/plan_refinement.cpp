@@ -435,18 +435,19 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
       side /= 3;
       ++level;
     }
-    if (b >= request_bubbles && level <= options.max_level) {
-      // A thin part's bubble: the tree's size at that level, with room for the transition
-      // templates' longer edges, so that transitions inside the bubble do not force splits
-      // that spread along the whole part.
-      bubbles[b].size = std::max(bubbles[b].size, 1.5 * side);
-    }
-    if (level > options.max_level && b >= request_bubbles) {
-      // A thin part's bubble asks more than the tree allows: the deepest level it is.
-      level = options.max_level;
-      double s = max_side;
-      for (int l = 0; l < level; ++l) s /= 3;
-      bubbles[b].size = s;
+    if (b >= request_bubbles) {  // a thin part's bubble
+      if (level <= options.max_level) {
+        // The tree's size at that level, with room for the transition templates' longer
+        // edges, so that transitions inside the bubble do not force splits that spread along
+        // the whole part.
+        bubbles[b].size = std::max(bubbles[b].size, 1.5 * side);
+      } else {
+        // It asks more than the tree allows: the deepest level it is.
+        level = options.max_level;
+        double s = max_side;
+        for (int l = 0; l < level; ++l) s /= 3;
+        bubbles[b].size = s;
+      }
     }
     if (level > options.max_level) {
       const bool vertex = b >= model.density.bubbles.size();
