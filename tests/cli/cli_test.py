@@ -35,8 +35,8 @@ class Case(CaseBase):
         super().__init__(work)
         self.cli = cli
 
-    def run(self, args, timeout=600):
-        return run_cli(self.cli, args, timeout=timeout)
+    def run(self, args, timeout=600, cwd=None):
+        return run_cli(self.cli, args, timeout=timeout, cwd=cwd)
 
     def listing(self):
         return sorted(os.listdir(self.work))
@@ -269,16 +269,6 @@ def write_bytes(c, rel, data):
     return p
 
 
-def run_in(c, cwd, args):
-    """Runs the CLI with `cwd` as the working directory (paths in args as given)."""
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        return c.run(args)
-    finally:
-        os.chdir(old)
-
-
 def case_file_path_resolution(c):
     # file.path is read by the CLI relative to the model file's directory (not the working
     # directory); absolute paths as they are. The OBJ lies outside the domain on purpose: the
@@ -297,7 +287,7 @@ def case_file_path_resolution(c):
         for command in (["recognize", model_arg, "-o", c.path("out.drm.json")],
                         ["mesh", model_arg, "-o", c.path("out.msh")]):
             before = c.listing()
-            r = run_in(c, cwd, command)
+            r = c.run(command, cwd=cwd)
             what = f"{command[0]} {model_arg} in {os.path.relpath(cwd, c.work)}"
             c.check(r.returncode == EX_DATAERR, f"{what}: exit {r.returncode}, expected {EX_DATAERR}")
             c.check(re.search(r'bodies\[1\] \("part"\) lies wholly outside', r.stderr) is not None,

@@ -11,11 +11,12 @@ import subprocess
 import time
 
 
-def run_cli(cli, args, timeout=600, env=None, quiet=False, stderr_tail=None, digits=1):
-    """Runs `cli args...` with no stdin; returns the CompletedProcess with .seconds added."""
+def run_cli(cli, args, timeout=600, env=None, quiet=False, stderr_tail=None, digits=1, cwd=None):
+    """Runs `cli args...` with no stdin (in `cwd` when given); returns the CompletedProcess
+    with .seconds added."""
     t0 = time.time()
     r = subprocess.run([cli, *args], capture_output=True, text=True, timeout=timeout,
-                       stdin=subprocess.DEVNULL, env=env)
+                       stdin=subprocess.DEVNULL, env=env, cwd=cwd)
     r.seconds = time.time() - t0
     if not quiet:
         print(f"$ hexmesh {' '.join(args)}\n  -> exit {r.returncode} in {r.seconds:.{digits}f} s", flush=True)
