@@ -6,23 +6,14 @@
 
 #include "core/exact_volumes.h"
 #include "core/solids.h"
+#include "test_surfaces.h"
 
 namespace hexmesh {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-Prism Racetrack(double x0, double x1, double y0, double y1, double rad, double z0, double z1) {
-  Prism p;
-  p.axis = Axis::kZ;
-  p.low = z0;
-  p.high = z1;
-  const double b = std::tan(kPi / 8);
-  p.outline = {{x0 + rad, y0}, {x1 - rad, y0}, {x1, y0 + rad}, {x1, y1 - rad},
-               {x1 - rad, y1}, {x0 + rad, y1}, {x0, y1 - rad}, {x0, y0 + rad}};
-  p.bulge = {0, b, 0, b, 0, b, 0, b};
-  return p;
-}
+using testing::Racetrack;
 
 Model Domain(Eigen::Vector3d lo, Eigen::Vector3d hi) {
   Model m;

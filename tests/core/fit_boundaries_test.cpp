@@ -15,6 +15,7 @@
 #include "core/pipeline.h"
 #include "core/quality.h"
 #include "mesh_checks.h"
+#include "test_surfaces.h"
 
 namespace hexmesh {
 namespace {
@@ -52,18 +53,7 @@ double RacetrackPrismDistance(double x0, double x1, double y0, double y1, double
   return std::hypot(std::max(d2, 0.0), std::max(dz, 0.0));
 }
 
-// A racetrack outline with bulge arcs (counter-clockwise): 8 points, arcs on the corners.
-Prism Racetrack(double x0, double x1, double y0, double y1, double rad, double z0, double z1) {
-  Prism p;
-  p.axis = Axis::kZ;
-  p.low = z0;
-  p.high = z1;
-  const double b = std::tan(kPi / 8);  // a quarter circle
-  p.outline = {{x0 + rad, y0}, {x1 - rad, y0}, {x1, y0 + rad}, {x1, y1 - rad},
-               {x1 - rad, y1}, {x0 + rad, y1}, {x0, y1 - rad}, {x0, y0 + rad}};
-  p.bulge = {0, b, 0, b, 0, b, 0, b};
-  return p;
-}
+using testing::Racetrack;
 
 Model Domain(double lo, double hi, double base_size) {
   Model m;

@@ -21,6 +21,7 @@
 #include "core/check_surface.h"
 #include "test_surfaces.h"
 #include "core/tessellate.h"
+#include "core/triangulate_polygon.h"
 
 namespace hexmesh {
 namespace {
@@ -500,13 +501,7 @@ TEST(SolidIndexClosestOnLine, BoxAndOctahedron) {
 
 TEST(SolidIndexAxisFacePlanes, PrismWithArcsAndNearPlanes) {
   {
-    Prism p;  // the TEAM 7 coil's outer outline
-    p.axis = Axis::kZ;
-    p.low = 100;
-    p.high = 200;
-    const double q = std::tan(kPi / 8);
-    p.outline = {{144, 0}, {244, 0}, {294, 50}, {294, 150}, {244, 200}, {144, 200}, {94, 150}, {94, 50}};
-    p.bulge = {0, q, 0, q, 0, q, 0, q};
+    const Prism p = testing::Racetrack(94, 294, 0, 200, 50, 100, 200);  // the TEAM 7 coil's outer outline
     TessellateOptions opt;
     opt.chord_tolerance = 1e-3;
     auto t = TessellatePrism(p, opt);
@@ -516,13 +511,7 @@ TEST(SolidIndexAxisFacePlanes, PrismWithArcsAndNearPlanes) {
     const auto planes = index.AxisFacePlanes();
     const std::vector<std::pair<int, double>> expected = {{0, 94}, {0, 294}, {1, 0}, {1, 200}, {2, 100}, {2, 200}};
     ASSERT_EQ(planes.size(), expected.size());
-    double cap_area = 0;  // the polygon's area
-    const auto poly = OutlinePolygon(p, opt).value();
-    for (std::size_t i = 0; i < poly.size(); ++i) {
-      const auto& a = poly[i];
-      const auto& b = poly[(i + 1) % poly.size()];
-      cap_area += 0.5 * (a.x() * b.y() - a.y() * b.x());
-    }
+    const double cap_area = PolygonSignedArea(OutlinePolygon(p, opt).value());  // the polygon's area
     for (std::size_t i = 0; i < planes.size(); ++i) {
       EXPECT_EQ(planes[i].axis, expected[i].first) << i;
       EXPECT_EQ(planes[i].coordinate, expected[i].second) << i;

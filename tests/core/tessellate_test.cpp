@@ -12,6 +12,7 @@
 
 #include "core/check_surface.h"
 #include "core/triangulate_polygon.h"
+#include "test_surfaces.h"
 
 namespace hexmesh {
 namespace {
@@ -30,13 +31,8 @@ double SignedVolume(const TriangleSurface& s) {
 
 // The outer outline of the TEAM 7 coil: x 94..294, y 0..200, corner radius 50.
 Prism Team7Coil(Axis axis = Axis::kZ, bool clockwise = false) {
-  Prism p;
+  Prism p = testing::Racetrack(94, 294, 0, 200, 50, 100, 200);
   p.axis = axis;
-  p.low = 100;
-  p.high = 200;
-  const double q = std::tan(kPi / 8);  // a quarter circle
-  p.outline = {{144, 0}, {244, 0}, {294, 50}, {294, 150}, {244, 200}, {144, 200}, {94, 150}, {94, 50}};
-  p.bulge = {0, q, 0, q, 0, q, 0, q};
   if (clockwise) {  // the same outline traversed the other way: edge i+1 -> i gets -bulge[i]
     Prism r = p;
     const std::size_t n = p.outline.size();

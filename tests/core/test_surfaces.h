@@ -1,10 +1,12 @@
-// Closed triangle surfaces the core tests build their solids from.
+// Closed triangle surfaces and prisms the core tests build their solids from.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include <Eigen/Core>
 
+#include "core/model.h"
 #include "core/triangle_surface.h"
 
 namespace hexmesh::testing {
@@ -29,6 +31,21 @@ inline TriangleSurface BoxSurface(const Eigen::Vector3d& lo, const Eigen::Vector
   TriangleSurface s;
   AddBox(s, lo, hi);
   return s;
+}
+
+// A racetrack prism along z (TEAM 7's coil shape): the rectangle [x0, x1] x [y0, y1] with
+// quarter-circle corners of radius rad as bulge arcs, 8 points counter-clockwise from
+// (x0 + rad, y0), between z0 and z1.
+inline Prism Racetrack(double x0, double x1, double y0, double y1, double rad, double z0, double z1) {
+  Prism p;
+  p.axis = Axis::kZ;
+  p.low = z0;
+  p.high = z1;
+  const double b = std::tan(3.14159265358979323846 / 8);  // a quarter circle
+  p.outline = {{x0 + rad, y0}, {x1 - rad, y0}, {x1, y0 + rad}, {x1, y1 - rad},
+               {x1 - rad, y1}, {x0 + rad, y1}, {x0, y1 - rad}, {x0, y0 + rad}};
+  p.bulge = {0, b, 0, b, 0, b, 0, b};
+  return p;
 }
 
 }  // namespace hexmesh::testing
