@@ -110,6 +110,16 @@ def with_bars(spec):
     return dict({"maxVolumeError": MAX_VOLUME_ERROR, "maxDistanceRelative": MAX_DISTANCE_RELATIVE}, **spec)
 
 
+def run_verify(c, args, what="verify_mesh.py failed", timeout=900):
+    """Runs verify_mesh.py with `args`, prints its output, checks that it passed."""
+    v = subprocess.run([sys.executable, VERIFY, *args], capture_output=True, text=True, timeout=timeout)
+    print(v.stdout.rstrip(), flush=True)
+    if v.returncode != 0:
+        print(v.stderr.rstrip(), flush=True)
+    c.check(v.returncode == 0, f"{what}:\n{v.stderr.strip()[-4000:]}")
+    return v
+
+
 def mesh_and_verify(c, model_path, spec, timeout=300, extra_verify=()):
     """Meshes to .msh + .vtu with --stats-json and runs verify_mesh.py --fit-spec on both."""
     name = os.path.splitext(os.path.basename(model_path))[0]
@@ -129,11 +139,7 @@ def mesh_and_verify(c, model_path, spec, timeout=300, extra_verify=()):
     print("$ verify_mesh.py " + " ".join(os.path.relpath(x, c.work) if x.startswith(c.work) else x
                                           for x in cmd[2:]), flush=True)
     t0 = time.time()
-    v = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
-    print(v.stdout.rstrip(), flush=True)
-    if v.returncode != 0:
-        print(v.stderr.rstrip(), flush=True)
-    c.check(v.returncode == 0, f"verify_mesh.py failed:\n{v.stderr.strip()[-4000:]}")
+    v = run_verify(c, cmd[2:])
     figures(c, name, s, v.stdout, time.time() - t0)
     return s
 
@@ -395,10 +401,7 @@ def case_inverted_surface(c):
     spec = c.write_json("inverted.fit.json", {"surfaces": [{"kind": "box", "min": pt(10, 10, 10), "max": pt(30, 30, 30)}],
                                               "volumes": {"1": 40 ** 3 - 20 ** 3, "2": 20 ** 3},
                                               "maxVolumeError": 1e-9})
-    v = subprocess.run([sys.executable, VERIFY, msh, "--model", path, "--fit-spec", spec, "--stats-json", stats],
-                       capture_output=True, text=True, timeout=300)
-    print(v.stdout.rstrip(), v.stderr.rstrip(), flush=True)
-    c.check(v.returncode == 0, f"verify_mesh.py failed:\n{v.stderr.strip()[-3000:]}")
+    run_verify(c, [msh, "--model", path, "--fit-spec", spec, "--stats-json", stats], timeout=300)
 
 
 # ----------------------------------------------------------------------------- server
@@ -460,10 +463,8 @@ def case_team7_dxf_server(c):
     c.check(open(remote, "rb").read() == open(local, "rb").read(), "the .msh from the server differs from the local one")
     spec_path = c.write_json("team7_dxf_server.fit.json",
                              with_bars(team7_spec(DXF_EXACT_TOLERANCE, DXF_DISTANCE_TOLERANCE)))
-    v = subprocess.run([sys.executable, VERIFY, remote, "--model", model, "--stats-json", stats,
-                        "--fit-spec", spec_path, "--min-sj", str(MIN_SJ)], capture_output=True, text=True, timeout=900)
-    print(v.stdout.rstrip(), flush=True)
-    c.check(v.returncode == 0, f"verify_mesh.py failed on the server's mesh:\n{v.stderr.strip()[-4000:]}")
+    run_verify(c, [remote, "--model", model, "--stats-json", stats, "--fit-spec", spec_path, "--min-sj", str(MIN_SJ)],
+               what="verify_mesh.py failed on the server's mesh")
     s = json.load(open(stats))
     c.figures.update({"case": "team7_dxf_server", "hexes": s.get("hexes"), "min_sj": s.get("scaled_jacobian", {}).get("min")})
 
