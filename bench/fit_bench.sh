@@ -113,33 +113,32 @@ for name in ("rectilinear", "fitted"):
 f, r = res["fitted"], res["rectilinear"]
 ratio = f["per_hex_us"] / r["per_hex_us"]
 ratio_wall = f["wall_per_hex_us"] / r["wall_per_hex_us"]
-stages = {}
-for row in f["rows"]:
-    for k, v in row["stages"].items():
-        stages.setdefault(k, []).append(v)
-print("fitted stages (median s): " + ", ".join(f"{k} {statistics.median(v):.3f}" for k, v in stages.items()))
-rstages = {}
-for row in r["rows"]:
-    for k, v in row["stages"].items():
-        rstages.setdefault(k, []).append(v)
-print("rectilinear stages (median s): " + ", ".join(f"{k} {statistics.median(v):.3f}" for k, v in rstages.items()))
+def stage_medians(rows):
+    stages = {}
+    for row in rows:
+        for k, v in row["stages"].items():
+            stages.setdefault(k, []).append(v)
+    return {k: statistics.median(v) for k, v in stages.items()}
+fs = stage_medians(f["rows"])
+print("fitted stages (median s): " + ", ".join(f"{k} {v:.3f}" for k, v in fs.items()))
+print("rectilinear stages (median s): " + ", ".join(f"{k} {v:.3f}" for k, v in stage_medians(r["rows"]).items()))
 fit = f["rows"][0]["fit"]
 if fit:
     print(f"fit: {fit.get('solids', 0)} solids, {fit.get('interface_nodes', 0)} interface nodes, "
           f"{fit.get('padding_hexes', 0)} padding hexes, max distance {fit.get('max_distance_relative', 0):.3%} of the local size")
-fs = {k: statistics.median(v) for k, v in stages.items()}
 extra = (fs.get("fit", 0.0) + fs.get("improve", 0.0)) / f["hexes"] * 1e6
 print(f"fitted fit + improve stages alone: {extra:.3f} us/hex = {extra / r['per_hex_us']:.2f}x the rectilinear "
       f"pipeline per hex")
-verdict = "PASS" if ratio <= limit else "FAIL"
+passed = ratio <= limit
+verdict = "PASS" if passed else "FAIL"
 print(f"ratio fitted / rectilinear per hex: {ratio:.2f}x by the report's stages ({ratio_wall:.2f}x by wall); "
       f"limit {limit:g}x: {verdict}")
 json.dump({"fitted": {k: v for k, v in f.items() if k != "rows"},
            "rectilinear": {k: v for k, v in r.items() if k != "rows"},
            "ratio": ratio, "ratio_wall": ratio_wall, "limit": limit,
-           "fitted_stage_medians": {k: statistics.median(v) for k, v in stages.items()}},
+           "fitted_stage_medians": fs},
           open(f"{d}/fit_bench.json", "w"), indent=1)
-sys.exit(0 if ratio <= limit else 1)
+sys.exit(0 if passed else 1)
 EOF
 [ "$KEEP" = 1 ] && echo "run directory: $DIR"
 exit $rc
