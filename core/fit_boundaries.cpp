@@ -263,6 +263,7 @@ class Fitter {
       else general.push_back(static_cast<int>(b));
     }
     if (!general.empty()) {
+      Unpinch(general);
       Incidence inc(mesh_.hexes, mesh_.node_count());
       std::vector<SheetFace> faces = FindSolidFaces(inc, general);
       fig_.interface_quads += faces.size();
@@ -315,6 +316,66 @@ class Fitter {
     for (int a = 0; a < 3; ++a) mesh_.xyz.push_back(p[a]);
     moved_node_.push_back(1);
     return id;
+  }
+
+  // The 3D method's labels made manifold. Where the staircase of a solid meets itself only
+  // across an edge or a node (a tilted cylinder's rims do this where the lattice crosses them
+  // diagonally), the interface is pinched there: its padding gives the node one copy per side
+  // group, and the hexes at the pinch cannot all be valid whatever the node positions. At
+  // every node, the solid's hexes and the others must each form one group joined across
+  // faces at the node; where not, the smallest group changes sides (the solid's hexes take
+  // the owner of a neighbouring other hex, the others the solid), node by node, in passes
+  // until no node is pinched, at most kUnpinchPasses (the tilted cylinders need one; a pinch
+  // left after them only costs quality, the mesh stays conforming).
+  static constexpr int kUnpinchPasses = 20;
+  void Unpinch(const std::vector<int>& general) {
+    for (int pass = 0; pass < kUnpinchPasses; ++pass) {
+      const Incidence inc(mesh_.hexes, mesh_.node_count());
+      std::vector<std::uint32_t> nodes;
+      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h)
+        if (std::find(general.begin(), general.end(), owner_[h]) != general.end())
+          for (int k = 0; k < 8; ++k) nodes.push_back(mesh_.hexes[8 * h + k]);
+      std::sort(nodes.begin(), nodes.end());
+      nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+      std::uint64_t moved = 0;
+      for (std::uint32_t v : nodes) {
+        const std::vector<std::uint32_t> hs(inc.begin(v), inc.end(v));
+        for (const int s : general) {
+          std::vector<char> in(hs.size());
+          for (std::size_t i = 0; i < hs.size(); ++i) in[i] = OwnerConst(hs[i]) == s;
+          if (std::count(in.begin(), in.end(), 1) == 0 || std::count(in.begin(), in.end(), 0) == 0) continue;
+          std::vector<int> group(hs.size());
+          for (std::size_t i = 0; i < hs.size(); ++i) group[i] = static_cast<int>(i);
+          std::function<int(int)> find = [&](int i) { return group[i] == i ? i : group[i] = find(group[i]); };
+          for (std::size_t i = 0; i < hs.size(); ++i)
+            for (int f = 0; f < 6; ++f) {
+              const FaceKey q = FaceNodes(mesh_.hexes, hs[i], f);
+              if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+              const auto j = std::find(hs.begin(), hs.end(), FaceNeighbour(mesh_.hexes, inc, hs[i], f));
+              if (j != hs.end() && in[j - hs.begin()] == in[i]) group[find(static_cast<int>(i))] = find(static_cast<int>(j - hs.begin()));
+            }
+          std::map<int, std::vector<std::size_t>> groups;
+          for (std::size_t i = 0; i < hs.size(); ++i) groups[find(static_cast<int>(i))].push_back(i);
+          if (groups.size() <= 2) continue;  // one group each side: a manifold interface at v
+          const std::vector<std::size_t>* smallest = nullptr;
+          for (const auto& [g, members] : groups)
+            if (smallest == nullptr || members.size() < smallest->size()) smallest = &members;
+          int owner = s;
+          if (in[smallest->front()])
+            for (std::size_t i = 0; i < hs.size(); ++i)
+              if (!in[i]) owner = OwnerConst(hs[i]);
+          for (std::size_t i : *smallest) {
+            owner_[hs[i]] = owner;
+            mesh_.hex_material[hs[i]] = MaterialOf(owner);
+            changed_hex_[hs[i]] = 1;
+          }
+          moved += smallest->size();
+          break;  // v's hexes changed; the next pass sees it again
+        }
+      }
+      fig_.hexes_unpinched += moved;
+      if (moved == 0) return;
+    }
   }
 
   // Step 1: the hexes whose centroid lies in a solid's bounds get the owner of their centroid.
@@ -1001,7 +1062,11 @@ class Fitter {
   // squared shortfall of each corner's scaled Jacobian below kUntangleBelow (Knupp's
   // untangling idea, on the scale-free corner measure); a move is kept only when the energy
   // falls and the worst of the node's hexes does not get worse. ImproveQuality goes on from here.
-  static constexpr double kUntangleBelow = 0.2;
+  // The threshold is the aim (0.5), not just 0: on nine tilted cylinders
+  // (bench/tilted_cylinders.py; bench/results/2026-12-15-tilted-cylinders.txt) 0.2 leaves as
+  // many inverted hexes as 0.5 and minima near 0.25 instead of 0.5 where none is inverted;
+  // higher thresholds cost two to ten times the time and move rim nodes off the rims.
+  static constexpr double kUntangleBelow = 0.5;
   void Untangle3D(const std::vector<int>& general) {
     const Incidence inc(mesh_.hexes, mesh_.node_count());
     std::vector<char> is_general(model_.bodies.size(), 0);

@@ -12,11 +12,13 @@
 //      wall stay), and the sheet gets a padding layer on each side. The sheet runs on past the
 //      caps, so the cap planes keep a ring of quads along their rims (the rim, a feature edge,
 //      is kept) and no hex has two faces on the walls;
-//   3. other solids: the interface nodes move to the closest surface point (kept on the rim
-//      of a planar axis face, or the line of two, when they lie in one), are smoothed along
-//      the surface, and every material next to the surface is padded along its connected
-//      interface; then the hexes left below scaled Jacobian 0.2 are untangled (nodes inside
-//      a material move, surface nodes slide along the surface);
+//   3. other solids: first their labels are made manifold (where a solid's hexes meet only
+//      across an edge or a node, the smallest group there changes sides); the interface
+//      nodes move to the closest surface point (kept on the rim of a planar axis face, or the
+//      line of two, when they lie in one; on sharp edges and corners of the surface), are
+//      smoothed along the surface, and every material next to the surface is padded along
+//      its connected interface; then the hexes left below scaled Jacobian 0.5 are untangled
+//      and improved (nodes inside a material move, surface nodes slide along the surface);
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
 // again for each earlier sheet through the same node). Rectilinear bodies are untouched:
@@ -44,7 +46,7 @@ enum class PaddingLayers {
 
 enum class Untangling {
   kOff,         // the 3D method's fitted nodes stay where projection and padding put them
-  kPoorHexes,   // descent on the nodes of the hexes below scaled Jacobian 0.2 (default)
+  kPoorHexes,   // descent on the nodes of the hexes below scaled Jacobian 0.5 (default)
 };
 
 struct FitOptions {
@@ -75,6 +77,7 @@ struct MaterialVolumeError {
 struct FitFigures {
   std::uint64_t solids = 0;              // non-rectilinear bodies fitted
   std::uint64_t hexes_relabelled = 0;    // hexes whose material changed in step 1
+  std::uint64_t hexes_unpinched = 0;     // 3D method: hexes that changed sides so no node pinches
   std::uint64_t interface_quads = 0;     // quads on solid surfaces (before padding)
   std::uint64_t interface_nodes = 0;     // nodes projected onto solid surfaces
   std::uint64_t feature_nodes = 0;       // of them, kept on a planar face's rim or a plane line

@@ -623,6 +623,7 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   FitFigures& f = result.fit;
   f.solids = 2;
   f.hexes_relabelled = 10;
+  f.hexes_unpinched = 3;
   f.interface_quads = 20;
   f.interface_nodes = 30;
   f.feature_nodes = 4;
@@ -640,6 +641,7 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   const v1::FitStats& pf = p.fit();
   EXPECT_EQ(pf.solids(), 2u);
   EXPECT_EQ(pf.hexes_relabelled(), 10u);
+  EXPECT_EQ(pf.hexes_unpinched(), 3u);
   EXPECT_EQ(pf.interface_quads(), 20u);
   EXPECT_EQ(pf.interface_nodes(), 30u);
   EXPECT_EQ(pf.feature_nodes(), 4u);

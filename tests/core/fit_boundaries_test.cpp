@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "core/hex_numbering.h"
 #include "core/pipeline.h"
 #include "core/quality.h"
 #include "mesh_checks.h"
@@ -429,17 +430,98 @@ TEST(FitBoundaries, AnInwardSurfaceIsTurnedAndMeshed) {
   EXPECT_NEAR(testing::MeshMaterialVolumes(out->mesh).at(2), exact, 0.005 * exact);
 }
 
-// A cylinder whose axis is no coordinate axis: the 3D method, whose rims the lattice meets
-// obliquely. Not yet free of inverted hexes (README, status); what untangling must do there:
-// fewer and much milder inverted hexes than without it, the interface nodes still on the true
-// surface, and ImproveQuality must not add inverted hexes of its own.
-TEST(FitBoundaries, UntanglingATiltedCylinderLeavesFewerAndMilderInvertedHexes) {
+// Nodes where the hexes of `material` (or the others) fall into two groups or more, joined
+// across the faces at the node: a pinched interface (computed here, apart from the core).
+std::size_t PinchedNodes(const HexMesh& mesh, int material) {
+  std::vector<std::vector<std::uint32_t>> at(mesh.node_count());
+  for (std::uint32_t h = 0; h < mesh.hex_count(); ++h)
+    for (int k = 0; k < 8; ++k) at[mesh.hexes[8 * h + k]].push_back(h);
+  std::map<std::array<std::uint32_t, 4>, std::vector<std::uint32_t>> face_hexes;
+  for (std::uint32_t h = 0; h < mesh.hex_count(); ++h)
+    for (int f = 0; f < 6; ++f) {
+      std::array<std::uint32_t, 4> k;
+      for (int i = 0; i < 4; ++i) k[i] = mesh.hexes[8 * h + hex::kFaceCorners[f][i]];
+      std::sort(k.begin(), k.end());
+      face_hexes[k].push_back(h);
+    }
+  std::size_t pinched = 0;
+  for (std::uint32_t v = 0; v < mesh.node_count(); ++v) {
+    const auto& hs = at[v];
+    bool mixed = false;
+    for (std::uint32_t h : hs) mixed = mixed || (mesh.hex_material[h] == material) != (mesh.hex_material[hs[0]] == material);
+    if (!mixed) continue;
+    std::map<std::uint32_t, std::uint32_t> parent;
+    for (std::uint32_t h : hs) parent[h] = h;
+    std::function<std::uint32_t(std::uint32_t)> find = [&](std::uint32_t x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
+    for (std::uint32_t h : hs)
+      for (int f = 0; f < 6; ++f) {
+        std::array<std::uint32_t, 4> k;
+        for (int i = 0; i < 4; ++i) k[i] = mesh.hexes[8 * h + hex::kFaceCorners[f][i]];
+        if (std::find(k.begin(), k.end(), v) == k.end()) continue;
+        std::sort(k.begin(), k.end());
+        for (std::uint32_t o : face_hexes[k])
+          if (o != h && (mesh.hex_material[o] == material) == (mesh.hex_material[h] == material)) parent[find(o)] = find(h);
+      }
+    std::set<std::uint32_t> roots;
+    for (std::uint32_t h : hs) roots.insert(find(h));
+    pinched += roots.size() > 2;
+  }
+  return pinched;
+}
+
+// The largest distance of an iron/air node from the cylinder, relative to its local size.
+double FarthestInterfaceNode(const HexMesh& mesh, const Cylinder& c) {
+  std::vector<char> in_iron(mesh.node_count(), 0), in_air(mesh.node_count(), 0);
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (int k = 0; k < 8; ++k) (mesh.hex_material[h] == 2 ? in_iron : in_air)[mesh.hexes[8 * h + k]] = 1;
+  const std::vector<double> size = LocalSizes(mesh);
+  double far = 0.0;
+  for (std::size_t v = 0; v < mesh.node_count(); ++v)
+    if (in_iron[v] && in_air[v]) far = std::max(far, CylinderDistance(c, mesh.node(v)) / size[v]);
+  return far;
+}
+
+std::size_t Inverted(const HexMesh& mesh, double* worst) {
+  std::size_t n = 0;
+  *worst = 1.0;
+  for (double sj : ScaledJacobians(mesh)) {
+    n += sj <= 0.0;
+    *worst = std::min(*worst, sj);
+  }
+  return n;
+}
+
+// A small tilted cylinder whose staircase meets itself across edges at its rims: the 3D
+// method's labels are made manifold before padding, so no node of the mesh pinches the
+// iron/air interface (checked here with an independent count).
+TEST(FitBoundaries, ATiltedCylindersLabelsAreMadeManifold) {
   Model m = Domain(-20, 20, 4);
   m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
   Cylinder c;
   c.base = {-6, -6, -9};
   c.axis = {6, 6, 12};
   c.radius = 5;
+  m.bodies.push_back({"iron", 2, c});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_GT(out->fit.hexes_unpinched, 0u);  // the case has pinches to remove
+  EXPECT_EQ(PinchedNodes(out->mesh, 2), 0u);
+  EXPECT_EQ(testing::CheckConformity(out->mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(out->mesh, c), 0.01);
+}
+
+// A cylinder whose axis is no coordinate axis: the 3D method, whose rims the lattice meets
+// obliquely (the README's tilted cylinder, 224k hexes). With its labels made manifold and its
+// poor hexes untangled no hex is inverted and the bars hold (scaled Jacobian >= 0.3,
+// volume within 0.5 %, interface nodes within 1 % of the local size from the cylinder);
+// without untangling hexes stay inverted (the step matters), and ImproveQuality adds none.
+TEST(FitBoundaries, UntanglingATiltedCylinderLeavesNoInvertedHex) {
+  Model m = Domain(-40, 40, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
+  Cylinder c;
+  c.base = {-10, -10, -20};
+  c.axis = {20, 20, 40};
+  c.radius = 12;
   m.bodies.push_back({"iron", 2, c});
   GenerateOptions without;
   without.fit.untangling = Untangling::kOff;
@@ -448,33 +530,16 @@ TEST(FitBoundaries, UntanglingATiltedCylinderLeavesFewerAndMilderInvertedHexes) 
   ASSERT_TRUE(off.ok()) << off.error().message;
   ASSERT_TRUE(on.ok()) << on.error().message;
   EXPECT_EQ(testing::CheckConformity(on->mesh, m.domain.box), "");
-  auto inverted = [](const HexMesh& mesh, double* worst) {
-    std::size_t n = 0;
-    *worst = 1.0;
-    for (double sj : ScaledJacobians(mesh)) {
-      n += sj <= 0.0;
-      *worst = std::min(*worst, sj);
-    }
-    return n;
-  };
   double worst_off = 1.0, worst_on = 1.0;
-  const std::size_t n_off = inverted(off->mesh, &worst_off), n_on = inverted(on->mesh, &worst_on);
-  EXPECT_GT(n_off, 0u);  // the case is a hard one: without untangling hexes stay inverted
-  EXPECT_LT(n_on, n_off) << "inverted hexes with untangling " << n_on << ", without " << n_off;
-  EXPECT_GT(worst_on, worst_off + 0.1);
-  // ImproveQuality adds no inverted hex (counted by the fit stage before it ran).
+  const std::size_t n_off = Inverted(off->mesh, &worst_off), n_on = Inverted(on->mesh, &worst_on);
+  EXPECT_GT(n_off, 0u) << "without untangling, worst " << worst_off;
+  EXPECT_EQ(n_on, 0u) << "with untangling, worst " << worst_on;
+  EXPECT_GE(worst_on, 0.3);
   EXPECT_LE(n_on, on->fit.inverted_after_fit);
   EXPECT_LE(n_off, off->fit.inverted_after_fit);
-  // Surface nodes slid along the surface: the interface nodes are still on the true cylinder.
-  const HexMesh& mesh = on->mesh;
-  std::vector<char> in_iron(mesh.node_count(), 0), in_air(mesh.node_count(), 0);
-  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
-    for (int k = 0; k < 8; ++k) (mesh.hex_material[h] == 2 ? in_iron : in_air)[mesh.hexes[8 * h + k]] = 1;
-  const std::vector<double> size = LocalSizes(mesh);
-  double far = 0.0;
-  for (std::size_t v = 0; v < mesh.node_count(); ++v)
-    if (in_iron[v] && in_air[v]) far = std::max(far, CylinderDistance(c, mesh.node(v)) / size[v]);
-  EXPECT_LE(far, 0.01);
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(on->mesh).at(2), exact, 0.005 * exact);
+  EXPECT_LE(FarthestInterfaceNode(on->mesh, c), 0.01);
 }
 
 }  // namespace

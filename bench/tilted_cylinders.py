@@ -1,0 +1,83 @@
+#!/usr/bin/python3
+"""Tilted cylinders (issue 4: cylinders in any orientation, no inverted hex).
+
+    /usr/bin/python3 bench/tilted_cylinders.py [--hexmesh build/client/hexmesh] [--case N]
+
+Meshes nine cylinders whose axes are no coordinate axis (sizes, positions and directions
+chosen so the lattice meets their rims at different angles and phases; case 1 is the README's
+tilted cylinder) with `hexmesh mesh MODEL --local --stats-json`, in an 80^3 air box of base
+size 4 with one bubble of size 1.34 (case 5: a 40^3 box, bubble size 1.5), and prints per
+case: hexes, hexes unpinched, fit seconds, inverted hexes after fitting and at the end, the
+minimum scaled Jacobian, the iron's volume error and the largest interface-node distance
+(relative to the local size). The last line sums the inverted hexes and gives the worst
+minimum. Exit status 0 when no case has an inverted hex, 1 otherwise, 2 on a failed run.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# (domain half width, bubble centre, bubble radius, bubble size, base, axis, radius)
+CASES = [
+    (40, (0, 0, 0), 36, 1.34, (-9, -11, -19), (20, 20, 40), 12),
+    (40, (0, 0, 0), 36, 1.34, (-10, -10, -20), (20, 20, 40), 12),
+    (40, (0, 0, 0), 36, 1.34, (-10, -10, -20), (30, 10, 20), 10),
+    (40, (0, 0, 0), 36, 1.34, (-5, -10, -20), (10, 20, 40), 9),
+    (40, (0, 0, 0), 36, 1.34, (-13, -7, -11), (25, 15, 22), 8),
+    (20, (-3, -3, -3), 16, 1.5, (-6, -6, -9), (6, 6, 12), 5),
+    (40, (0, 0, 0), 36, 1.34, (-20, -3, -2), (40, 10, 0), 10),
+    (40, (0, 0, 0), 36, 1.34, (-15, -15, -15), (30, 30, 30), 7),
+    (40, (0, 0, 0), 36, 1.34, (-8, -9, -21), (3, 5, 40), 11),
+]
+
+
+def pt(p):
+    return {"x": p[0], "y": p[1], "z": p[2]}
+
+
+def model(case):
+    half, centre, br, bs, base, axis, r = case
+    return {"name": "tilted cylinder",
+            "domain": {"box": {"min": pt((-half,) * 3), "max": pt((half,) * 3)}, "material": 1, "name": "air"},
+            "bodies": [{"name": "iron", "material": 2, "cylinder": {"base": pt(base), "axis": pt(axis), "radius": r}}],
+            "density": {"baseSize": 4, "bubbles": [{"center": pt(centre), "radius": br, "size": bs}],
+                        "maxElements": 2000000}}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--hexmesh", default=os.path.join(ROOT, "build", "client", "hexmesh"))
+    ap.add_argument("--case", type=int, help="only this case (0-based)")
+    a = ap.parse_args()
+    total, worst = 0, 1.0
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, case in enumerate(CASES):
+            if a.case is not None and i != a.case:
+                continue
+            path, stats = os.path.join(tmp, f"c{i}.json"), os.path.join(tmp, f"c{i}.stats.json")
+            json.dump(model(case), open(path, "w"))
+            r = subprocess.run([a.hexmesh, "mesh", path, "--local", "-q", "--stats-json", stats],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                print(f"case {i}: hexmesh exited {r.returncode}: {r.stderr.strip()[-500:]}")
+                return 2
+            s = json.load(open(stats))
+            fit, sj = s["fit"], s["scaled_jacobian"]
+            iron = [v for v in fit["volumes"] if v["material"] == 2][0]
+            inverted = sj.get("below_0", 0)
+            total += inverted
+            worst = min(worst, sj["min"])
+            print(f"case {i}: axis {case[5]} r {case[6]}: hexes {s['hexes']} unpinched {fit.get('hexes_unpinched', 0)} "
+                  f"fit {fit['seconds']:.2f} s inverted after fit {fit.get('inverted_after_fit', 0)} "
+                  f"final {inverted} min SJ {sj['min']:.3f} iron volume {100 * iron['relative_error']:+.3f} % "
+                  f"distance {fit['max_distance_relative']:.1e}", flush=True)
+    print(f"total inverted {total}, worst min SJ {worst:.3f}")
+    return 0 if total == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
