@@ -14,7 +14,9 @@ minimum. Exit status 0 when no case has an inverted hex, 1 otherwise, 2 on a fai
 """
 import argparse
 import json
+import math
 import os
+import random
 import subprocess
 import sys
 import tempfile
@@ -35,6 +37,25 @@ CASES = [
 ]
 
 
+def random_cases(n, seed):
+    """n cylinders in the 80^3 box: a random direction, radius 6-13, length 25-50, centred
+    within 8 of the origin (so inside the bubble of radius 36), rounded to 0.01."""
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        while True:
+            d = [rng.gauss(0, 1) for _ in range(3)]
+            norm = math.sqrt(sum(x * x for x in d))
+            if norm > 1e-3:
+                break
+        length, r = rng.uniform(25, 50), rng.uniform(6, 13)
+        axis = tuple(round(x / norm * length, 2) for x in d)
+        centre = [rng.uniform(-8, 8) for _ in range(3)]
+        base = tuple(round(centre[k] - axis[k] / 2, 2) for k in range(3))
+        out.append((40, (0, 0, 0), 36, 1.34, base, axis, round(r, 2)))
+    return out
+
+
 def pt(p):
     return {"x": p[0], "y": p[1], "z": p[2]}
 
@@ -52,10 +73,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--hexmesh", default=os.path.join(ROOT, "build", "client", "hexmesh"))
     ap.add_argument("--case", type=int, help="only this case (0-based)")
+    ap.add_argument("--random", type=int, metavar="N",
+                    help="N random cylinders instead (axis, radius 6-13, length 25-50, centre within 8 of the origin)")
+    ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
     a = ap.parse_args()
+    cases = CASES if a.random is None else random_cases(a.random, a.seed)
     total, worst = 0, 1.0
     with tempfile.TemporaryDirectory() as tmp:
-        for i, case in enumerate(CASES):
+        for i, case in enumerate(cases):
             if a.case is not None and i != a.case:
                 continue
             path, stats = os.path.join(tmp, f"c{i}.json"), os.path.join(tmp, f"c{i}.stats.json")
@@ -71,8 +96,8 @@ def main():
             inverted = sj.get("below_0", 0)
             total += inverted
             worst = min(worst, sj["min"])
-            print(f"case {i}: axis {case[5]} r {case[6]}: hexes {s['hexes']} unpinched {fit.get('hexes_unpinched', 0)} "
-                  f"fit {fit['seconds']:.2f} s inverted after fit {fit.get('inverted_after_fit', 0)} "
+            print(f"case {i}: base {case[4]} axis {case[5]} r {case[6]}: hexes {s['hexes']} unpinched {fit.get('hexes_unpinched', 0)} "
+                  f"fit {fit['seconds']:.2f} s attempts {fit.get('attempts', 1)} inverted after fit {fit.get('inverted_after_fit', 0)} "
                   f"final {inverted} min SJ {sj['min']:.3f} iron volume {100 * iron['relative_error']:+.3f} % "
                   f"distance {fit['max_distance_relative']:.1e}", flush=True)
     print(f"total inverted {total}, worst min SJ {worst:.3f}")

@@ -225,6 +225,13 @@ int LocalFaceOf(const std::vector<std::uint32_t>& conn, std::uint32_t h, const F
   return -1;
 }
 
+// True when a solid goes to the 3D method (neither rectilinear nor an extrusion).
+bool UsesGeneralMethod(const PreparedSolids& solids) {
+  for (const auto& s : solids.by_body)
+    if (s && !AllFacesOnExactPlanes(*s) && !DetectExtrusion(*s->index, 0.5)) return true;
+  return false;
+}
+
 class Fitter {
  public:
   Fitter(HexMesh& mesh, const Model& model, const PreparedSolids& solids, const FitOptions& options,
@@ -358,8 +365,15 @@ class Fitter {
           for (std::size_t i = 0; i < hs.size(); ++i) groups[find(static_cast<int>(i))].push_back(i);
           if (groups.size() <= 2) continue;  // one group each side: a manifold interface at v
           const std::vector<std::size_t>* smallest = nullptr;
-          for (const auto& [g, members] : groups)
-            if (smallest == nullptr || members.size() < smallest->size()) smallest = &members;
+          double least = std::numeric_limits<double>::infinity();
+          for (const auto& [g, members] : groups) {
+            double cost = static_cast<double>(members.size());
+            if (options_.unpinch == UnpinchBy::kNearestSurface) {
+              cost = 0.0;
+              for (std::size_t i : members) cost += SolidOf(s)->index->Closest(Centroid(mesh_, hs[i])).distance;
+            }
+            if (cost < least) least = cost, smallest = &members;
+          }
           int owner = s;
           if (in[smallest->front()])
             for (std::size_t i = 0; i < hs.size(); ++i)
@@ -688,6 +702,14 @@ class Fitter {
       }
       for (auto& [g, n] : normal)
         if (n.norm() < 0.3 * magnitude[g]) n = -inward[g];
+      // A node of the 3D method's surfaces is set off along the true surface's normal (the
+      // sum of its patches' normals on a sharp edge): the staircase quads' own normals are
+      // skewed where the staircase turns, and near a rim they can point out of the solid.
+      // (The quads still tell the side: their normal's sign is kept.)
+      if (true_normals_)
+        if (const std::optional<Eigen::Vector3d> t = SurfaceNormalAt(v))
+          for (auto& [g, n] : normal)
+            if (n.norm() > 0) n = (t->dot(n) >= 0 ? 1.0 : -1.0) * *t * n.norm();
       // The copies keep the planes of the faces at the node that the side's hexes share
       // among themselves across a material change (a cap between two materials inside the
       // sheet), and the domain sides; they move off the sheet's own faces.
@@ -860,6 +882,62 @@ class Fitter {
     return it->second;
   }
 
+  // The outward unit normal of the true surface at surface node v of the 3D method: the sum
+  // of the normals of the patches it lies on (their nearest triangles; a node on a sharp edge
+  // lies on two), among those SnapToFeatures gave it and the nearest triangle's (smoothing may
+  // have moved it since); none for nodes not projected onto a 3D solid.
+  std::optional<Eigen::Vector3d> SurfaceNormalAt(std::uint32_t v) {
+    const auto pr = projected_.find(v);
+    if (pr == projected_.end()) return std::nullopt;
+    const PreparedSolid* solid = SolidOf(pr->second);
+    if (solid == nullptr) return std::nullopt;
+    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+    const SurfacePoint nearest = solid->index->Closest(p);
+    const SurfaceFeatures& f = FeaturesOf(pr->second);
+    if (!f.any()) return nearest.normal;
+    const auto on = on_patches_.find(v);
+    std::vector<int> candidates = {f.patch[nearest.triangle]};
+    if (on != on_patches_.end()) {
+      if (options_.padding_normals == PaddingNormals::kSnappedPatches) candidates.clear();
+      candidates.insert(candidates.end(), on->second.begin(), on->second.end());
+    }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    const Box& box = solid->index->bounds();
+    const double on_it = 1e-9 * (box.max - box.min).norm() + nearest.distance;
+    const TriangleSurface& s = solid->index->surface();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int patch : candidates) {
+      double best = std::numeric_limits<double>::infinity();
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      for (std::uint32_t t : f.patch_triangles[patch]) {
+        const Eigen::Vector3d a = s.vertex(s.triangles[3 * t]), b = s.vertex(s.triangles[3 * t + 1]),
+                              c = s.vertex(s.triangles[3 * t + 2]);
+        const double d = (ClosestPointOnTriangle(p, a, b, c) - p).squaredNorm();
+        if (d < best) best = d, n = (b - a).cross(c - a).normalized();
+      }
+      if (std::sqrt(best) <= on_it || options_.padding_normals == PaddingNormals::kSnappedPatches) sum += n;
+    }
+    if (sum.norm() < 1e-9) return nearest.normal;
+    return sum.normalized();
+  }
+
+  // The point of the feature edges between patches pa and pb closest to p (p when none).
+  Eigen::Vector3d ClosestOnFeature(int solid, int pa, int pb, const Eigen::Vector3d& p) {
+    const SurfaceFeatures& f = FeaturesOf(solid);
+    const TriangleSurface& s = SolidOf(solid)->index->surface();
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d q = p;
+    for (const auto& e : f.sharp) {
+      if (!((e.pa == pa && e.pb == pb) || (e.pa == pb && e.pb == pa))) continue;
+      const Eigen::Vector3d a = s.vertex(e.a), b = s.vertex(e.b), d = b - a;
+      const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      const Eigen::Vector3d x = a + t * d;
+      if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
+    }
+    return q;
+  }
+
   // The point of patch `patch` of the solid's surface closest to p.
   Eigen::Vector3d ClosestOnPatch(int solid, int patch, const Eigen::Vector3d& p) {
     const SolidIndex& index = *SolidOf(solid)->index;
@@ -913,6 +991,7 @@ class Fitter {
       Eigen::Vector3d q = p;
       if (ps.size() == 1) {
         q = ClosestOnPatch(solid, ps[0], p);
+        on_patches_[v] = {ps[0]};
       } else {
         // Feature edges between the node's patches; with three or more, their shared vertices.
         double best = std::numeric_limits<double>::infinity();
@@ -934,8 +1013,13 @@ class Fitter {
             const Eigen::Vector3d x = s.vertex(w);
             if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
           }
-        if (!std::isfinite(best)) q = ClosestOnPatch(solid, ps[0], p);
-        else feature[i] = 1;
+        if (!std::isfinite(best)) {
+          q = ClosestOnPatch(solid, ps[0], p);
+          on_patches_[v] = {ps[0]};
+        } else {
+          feature[i] = 1;
+          on_patches_[v] = ps;
+        }
       }
       for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
     }
@@ -959,11 +1043,65 @@ class Fitter {
         const Eigen::Vector3d x = ClosestOnPatch(solid, patch, 0.5 * (Pos(mesh_.xyz, q[k]) + c));
         for (int a = 0; a < 3; ++a) mesh_.xyz[3 * q[k] + a] = x[a];
         feature[m] = 0;
+        on_patches_[q[k]] = {patch};
         break;
       }
     }
     for (std::size_t i = 0; i < nodes.size(); ++i)
       if (feature[i] && !constrained[i] && patches.count(nodes[i])) ++fig_.feature_nodes;
+    SpreadAlongFeatures(faces, node_solids, slot, constrained, feature);
+  }
+
+  // Snapping puts two corners of a quad that crosses a feature edge diagonally on nearly the
+  // same point of it when their closest points coincide; the hexes on that quad are then flat
+  // whatever the other nodes do. A feature node closer than kCrowdedOnFeature local sizes to
+  // another feature node of its quads (same two patches) moves half way to the mean of those
+  // nodes, along the feature edges, kFeatureSpreadSweeps times. Measured on 45 tilted
+  // cylinders (bench/tilted_cylinders.py): 9 of them kept inverted hexes without it, 4 with
+  // it; spreading every feature node, not just crowded ones, broke others.
+  static constexpr double kCrowdedOnFeature = 0.35;
+  static constexpr int kFeatureSpreadSweeps = 2;
+  void SpreadAlongFeatures(const std::vector<SheetFace>& faces,
+                           const std::unordered_map<std::uint32_t, std::array<int, 3>>& node_solids,
+                           const std::unordered_map<std::uint32_t, std::size_t>& slot,
+                           const std::vector<char>& constrained, const std::vector<char>& feature) {
+    // Feature node -> the other nodes of its quads on the same feature edges.
+    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> along;
+    auto on_edge = [&](std::uint32_t v) {
+      const auto it = on_patches_.find(v);
+      return feature[slot.at(v)] && it != on_patches_.end() && it->second.size() == 2 ? &it->second : nullptr;
+    };
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      if (!FeaturesOf(solid_of_face_[i]).any()) continue;
+      const FaceKey q = FaceNodes(mesh_.hexes, faces[i].in_hex, faces[i].in_face);
+      for (std::uint32_t a : q) {
+        const std::vector<int>* pa = on_edge(a);
+        if (pa == nullptr || constrained[slot.at(a)]) continue;
+        for (std::uint32_t b : q) {
+          const std::vector<int>* pb = on_edge(b);
+          if (b != a && pb != nullptr && *pa == *pb) along[a].push_back(b);
+        }
+      }
+    }
+    for (auto& [a, l] : along) {
+      std::sort(l.begin(), l.end());
+      l.erase(std::unique(l.begin(), l.end()), l.end());
+    }
+    for (int sweep = 0; sweep < kFeatureSpreadSweeps; ++sweep)
+      for (const auto& [a, l] : along) {
+        if (l.size() < 2) continue;
+        const Eigen::Vector3d here = Pos(mesh_.xyz, a);
+        double nearest = std::numeric_limits<double>::infinity();
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::uint32_t b : l) {
+          nearest = std::min(nearest, (Pos(mesh_.xyz, b) - here).norm());
+          mean += Pos(mesh_.xyz, b) / static_cast<double>(l.size());
+        }
+        if (nearest > kCrowdedOnFeature * LocalSize(a)) continue;
+        const std::vector<int>& ps = on_patches_.at(a);
+        const Eigen::Vector3d x = ClosestOnFeature(node_solids.at(a)[0], ps[0], ps[1], here + 0.5 * (mean - here));
+        for (int k = 0; k < 3; ++k) mesh_.xyz[3 * a + k] = x[k];
+      }
   }
 
   // The projected staircase leaves uneven quads on the surface (their corners crowd where the
@@ -1049,7 +1187,9 @@ class Fitter {
       }
       // Faces as they are now (earlier materials' padding left these hexes' nodes alone).
       const int mat = m;
+      true_normals_ = true;
       PadSide(inc, list, [&, mat](std::uint32_t h) { return h < n && material[h] == mat; });
+      true_normals_ = false;
     }
   }
 
@@ -1066,8 +1206,8 @@ class Fitter {
   // (bench/tilted_cylinders.py; bench/results/2026-12-15-tilted-cylinders.txt) 0.2 leaves as
   // many inverted hexes as 0.5 and minima near 0.25 instead of 0.5 where none is inverted;
   // higher thresholds cost two to ten times the time and move rim nodes off the rims.
-  static constexpr double kUntangleBelow = 0.5;
   void Untangle3D(const std::vector<int>& general) {
+    const double kUntangleBelow = options_.untangle_below;
     const Incidence inc(mesh_.hexes, mesh_.node_count());
     std::vector<char> is_general(model_.bodies.size(), 0);
     for (int b : general) is_general[b] = 1;
@@ -1393,6 +1533,8 @@ class Fitter {
   std::vector<int> solid_of_face_;
   std::vector<std::optional<Extrusion>> extrusion_;  // per body: how a solid is extruded, if it is
   std::unordered_map<std::uint32_t, double> local_size_;
+  std::unordered_map<std::uint32_t, std::vector<int>> on_patches_;  // SnapToFeatures: node -> its patches
+  bool true_normals_ = false;  // PadSide sets surface nodes' copies off along SurfaceNormalAt
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
 };
@@ -1405,8 +1547,45 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
     return InvalidArgument("fit padding offset must be in (0, 1) (got " + std::to_string(options.padding_offset) + ")");
   if (options.smoothing_sweeps < 0)
     return InvalidArgument("fit smoothing sweeps must be >= 0 (got " + std::to_string(options.smoothing_sweeps) + ")");
-  Fitter fitter(mesh, model, solids, options, ctx);
-  return fitter.Run();
+  for (const FitAttempt& a : options.retries)
+    if (!(a.untangle_below > 0 && a.untangle_below <= 1))
+      return InvalidArgument("fit retry untangling threshold must be in (0, 1] (got " + std::to_string(a.untangle_below) + ")");
+  if (!(options.untangle_below > 0 && options.untangle_below <= 1))
+    return InvalidArgument("fit untangling threshold must be in (0, 1] (got " + std::to_string(options.untangle_below) + ")");
+  // Retries only where the 3D method runs (untangling is its step) and the first attempt
+  // leaves inverted hexes; the input mesh is kept for them.
+  const bool may_retry = options.untangling == Untangling::kPoorHexes && !options.retries.empty() &&
+                         UsesGeneralMethod(solids);
+  std::optional<HexMesh> input;
+  if (may_retry) input = mesh;
+  Result<FitFigures> best = Fitter(mesh, model, solids, options, ctx).Run();
+  if (!best || best->inverted_after_fit == 0 || !may_retry) {
+    if (best) best->attempts = 1;
+    return best;
+  }
+  std::uint64_t attempts = 1;
+  double seconds = best->seconds;
+  for (const FitAttempt& a : options.retries) {
+    FitOptions again = options;
+    again.untangle_below = a.untangle_below;
+    again.unpinch = a.unpinch;
+    again.padding_normals = a.padding_normals;
+    HexMesh trial = *input;
+    Result<FitFigures> r = Fitter(trial, model, solids, again, ctx).Run();
+    ++attempts;
+    if (!r) return r;
+    seconds += r->seconds;
+    const bool better = r->inverted_after_fit < best->inverted_after_fit ||
+                        (r->inverted_after_fit == best->inverted_after_fit && r->min_sj_after_fit > best->min_sj_after_fit);
+    if (better) {
+      best = std::move(r);
+      mesh = std::move(trial);
+    }
+    if (best->inverted_after_fit == 0) break;
+  }
+  best->attempts = attempts;
+  best->seconds = seconds;
+  return best;
 }
 
 }  // namespace hexmesh

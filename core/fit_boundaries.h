@@ -49,6 +49,27 @@ enum class Untangling {
   kPoorHexes,   // descent on the nodes of the hexes below scaled Jacobian 0.5 (default)
 };
 
+// Which group changes sides at a node where a 3D-fitted solid's hexes pinch (meet only
+// across an edge or a node).
+enum class UnpinchBy {
+  kSmallestGroup,   // the group with the fewest hexes (default)
+  kNearestSurface,  // the group whose hex centroids lie nearest the solid's surface, in sum
+};
+
+// Whose normal sets the 3D method's padding copies of a surface node off the surface (the
+// sum of the patches' normals: both on a sharp edge).
+enum class PaddingNormals {
+  kSnappedPatches,  // the patches feature snapping put the node on (default)
+  kPatchesAtNode,   // the patches the node lies on after smoothing along the surface
+};
+
+// One attempt of the 3D method (see FitOptions::retries).
+struct FitAttempt {
+  double untangle_below = 0.5;  // FitOptions::untangle_below
+  UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
+  PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
+};
+
 struct FitOptions {
   PaddingLayers padding = PaddingLayers::kBothSides;
   // Offset of the padding copies from their sheet, as a fraction of the mean length of the
@@ -60,6 +81,25 @@ struct FitOptions {
   // After padding, the 3D method's poor hexes are untangled: nodes inside a material move
   // freely, nodes on a solid's surface slide along it (possibly off a feature edge).
   Untangling untangling = Untangling::kPoorHexes;
+  // Scaled Jacobian below which the 3D method's hexes are untangled and improved. (0, 1],
+  // default 0.5 (the aim; bench/results/2026-12-15-tilted-cylinders.txt).
+  double untangle_below = 0.5;
+  UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
+  PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
+  // When the 3D method leaves inverted hexes, the fit is made again from the input mesh with
+  // each of these settings in turn until one leaves none; the attempt with the fewest
+  // inverted hexes (then the highest minimum) is kept. Which setting ends without inverted
+  // hexes is chaotic in the node positions (a rounding difference can decide), so further
+  // attempts catch most of the cases the first leaves; they cost time only in those cases.
+  // Thresholds in (0, 1]; empty: one attempt.
+  std::vector<FitAttempt> retries = {
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode},
+      {0.6, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches}};
 };
 
 // Per-material volume of the mesh against the exact volume of the input solids.
@@ -91,6 +131,7 @@ struct FitFigures {
   double max_tessellation_deviation = 0.0;
   double min_sj_after_fit = 0.0;          // before ImproveQuality
   std::uint64_t inverted_after_fit = 0;   // hexes with scaled Jacobian <= 0 before ImproveQuality
+  std::uint64_t attempts = 0;             // fits made (1 + retries taken, FitOptions)
   std::vector<MaterialVolumeError> volumes;  // one per material with hexes, sorted by material
   double seconds = 0.0;
 };
