@@ -97,7 +97,7 @@ def main():
             total += inverted
             worst = min(worst, sj["min"])
             print(f"case {i}: base {case[4]} axis {case[5]} r {case[6]}: hexes {s['hexes']} unpinched {fit.get('hexes_unpinched', 0)} "
-                  f"fit {fit['seconds']:.2f} s attempts {fit.get('attempts', 1)} inverted after fit {fit.get('inverted_after_fit', 0)} "
+                  f"fit {fit['seconds']:.2f} s attempts {fit.get('attempts', 1)} edges {'held' if fit.get('features_held', True) else 'rounded'} inverted after fit {fit.get('inverted_after_fit', 0)} "
                   f"final {inverted} min SJ {sj['min']:.3f} iron volume {100 * iron['relative_error']:+.3f} % "
                   f"distance {fit['max_distance_relative']:.1e}", flush=True)
     print(f"total inverted {total}, worst min SJ {worst:.3f}")

@@ -284,6 +284,8 @@ class Fitter {
     Incidence inc(mesh_.hexes, mesh_.node_count());
     RebuildQuads(inc);
     Measure(inc);
+    fig_.features_held = general.empty() || options_.untangling == Untangling::kOff ||
+                         options_.feature_nodes == FeatureNodes::kStayOnFeatures;
     fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ctx_.report("fit", 1.0, "done");
     return fig_;
@@ -1301,8 +1303,15 @@ class Fitter {
           const Eigen::Vector3d start = Pos(mesh_.xyz, v);
           const double size = std::max(LocalSize(v), 1e-300);
           const SolidIndex* surface = fr->second == Freedom::kOnSurface ? SolidOf(projected_.at(v))->index.get() : nullptr;
+          // A node on a sharp edge slides along it (a corner stays): the edge is kept.
+          const std::vector<int>* edge = nullptr;
+          if (surface && options_.feature_nodes == FeatureNodes::kStayOnFeatures)
+            if (const auto on = on_patches_.find(v); on != on_patches_.end() && on->second.size() >= 2) edge = &on->second;
           auto place = [&](Eigen::Vector3d q) {
-            if (surface) q = surface->Closest(q).point;
+            if (edge != nullptr)
+              q = edge->size() == 2 ? ClosestOnFeature(projected_.at(v), (*edge)[0], (*edge)[1], q) : start;
+            else if (surface)
+              q = surface->Closest(q).point;
             for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
             return q;
           };
@@ -1559,7 +1568,8 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   std::optional<HexMesh> input;
   if (may_retry) input = mesh;
   Result<FitFigures> best = Fitter(mesh, model, solids, options, ctx).Run();
-  if (!best || best->inverted_after_fit == 0 || !may_retry) {
+  auto good = [&](const FitFigures& f) { return f.inverted_after_fit == 0 && f.min_sj_after_fit >= options.retry_below; };
+  if (!best || good(*best) || !may_retry) {
     if (best) best->attempts = 1;
     return best;
   }
@@ -1570,6 +1580,7 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
     again.untangle_below = a.untangle_below;
     again.unpinch = a.unpinch;
     again.padding_normals = a.padding_normals;
+    again.feature_nodes = a.feature_nodes;
     HexMesh trial = *input;
     Result<FitFigures> r = Fitter(trial, model, solids, again, ctx).Run();
     ++attempts;
@@ -1581,7 +1592,7 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
       best = std::move(r);
       mesh = std::move(trial);
     }
-    if (best->inverted_after_fit == 0) break;
+    if (good(*best)) break;
   }
   best->attempts = attempts;
   best->seconds = seconds;

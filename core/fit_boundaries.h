@@ -17,14 +17,20 @@
 //      nodes move to the closest surface point (kept on the rim of a planar axis face, or the
 //      line of two, when they lie in one; on sharp edges and corners of the surface), are
 //      smoothed along the surface, and every material next to the surface is padded along
-//      its connected interface; then the hexes left below scaled Jacobian 0.5 are untangled
-//      and improved (nodes inside a material move, surface nodes slide along the surface);
+//      its connected interface (copies set off along the true surface normal); then the
+//      hexes left below scaled Jacobian 0.5 are untangled and improved (nodes inside a
+//      material move, surface nodes slide along the surface, nodes on sharp edges along
+//      the edge). An attempt whose worst hex stays below FitOptions::retry_below is made
+//      again from the input mesh with the settings of FitOptions::retries (the later ones
+//      let edge nodes leave the edges), and the best attempt is kept;
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
 // again for each earlier sheet through the same node). Rectilinear bodies are untouched:
 // their faces lie on the DRM planes and stay exact. A mesh without solids is left
 // bit-identical. Not fully captured: sharp edges of solids that are no extrusions where the
-// lattice meets them obliquely (a tilted cylinder's rims keep a few inverted hexes; README).
+// lattice meets them obliquely are rounded when holding their nodes on them leaves poor
+// hexes (34 of 117 tilted cylinders in bench/tilted_cylinders.py), and can keep a few
+// inverted hexes after every attempt (1 of 117; README).
 #pragma once
 
 #include <cstdint>
@@ -63,11 +69,18 @@ enum class PaddingNormals {
   kPatchesAtNode,   // the patches the node lies on after smoothing along the surface
 };
 
+// What the 3D method's untangling may do with the nodes feature snapping put on sharp edges.
+enum class FeatureNodes {
+  kStayOnFeatures,  // slide along their edge; corners stay (default: the edges are kept)
+  kFree,            // slide along the surface like the others (may leave the edge)
+};
+
 // One attempt of the 3D method (see FitOptions::retries).
 struct FitAttempt {
   double untangle_below = 0.5;  // FitOptions::untangle_below
   UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
+  FeatureNodes feature_nodes = FeatureNodes::kStayOnFeatures;
 };
 
 struct FitOptions {
@@ -86,20 +99,29 @@ struct FitOptions {
   double untangle_below = 0.5;
   UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
-  // When the 3D method leaves inverted hexes, the fit is made again from the input mesh with
-  // each of these settings in turn until one leaves none; the attempt with the fewest
-  // inverted hexes (then the highest minimum) is kept. Which setting ends without inverted
-  // hexes is chaotic in the node positions (a rounding difference can decide), so further
-  // attempts catch most of the cases the first leaves; they cost time only in those cases.
-  // Thresholds in (0, 1]; empty: one attempt.
+  FeatureNodes feature_nodes = FeatureNodes::kStayOnFeatures;
+  // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
+  // [-1, 1], default 0.3, the bar), the fit is made again from the input mesh with
+  // each of `retries` in turn until one reaches it; the attempt with the fewest inverted
+  // hexes, then the highest minimum, is kept. Which settings reach it is chaotic in the node
+  // positions (a rounding difference can decide), so further attempts catch most of the
+  // cases the first leaves; they cost time only in those cases. The first retries keep the
+  // nodes on sharp edges, the later ones let them leave the edges (validity before crisp
+  // edges). Thresholds in (0, 1]; empty: one attempt.
+  double retry_below = 0.3;
   std::vector<FitAttempt> retries = {
-      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches},
-      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches},
-      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches},
-      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode},
-      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode},
-      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode},
-      {0.6, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches}};
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kStayOnFeatures},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree},
+      {0.6, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kFree}};
 };
 
 // Per-material volume of the mesh against the exact volume of the input solids.
@@ -132,6 +154,9 @@ struct FitFigures {
   double min_sj_after_fit = 0.0;          // before ImproveQuality
   std::uint64_t inverted_after_fit = 0;   // hexes with scaled Jacobian <= 0 before ImproveQuality
   std::uint64_t attempts = 0;             // fits made (1 + retries taken, FitOptions)
+  // False when the kept attempt let the 3D method's nodes on sharp edges leave them
+  // (FeatureNodes::kFree): the edges are then rounded where the untangling moved them.
+  bool features_held = true;
   std::vector<MaterialVolumeError> volumes;  // one per material with hexes, sorted by material
   double seconds = 0.0;
 };

@@ -130,12 +130,20 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       e.relative_error = ev.known && ev.volume > 0 ? (e.mesh_volume - ev.volume) / ev.volume : 0.0;
       out.fit.volumes.push_back(e);
     }
+    if (!out.fit.features_held)
+      out.quality.warnings.push_back(
+          "sharp edges of the curved bodies are rounded where the lattice meets them obliquely: with their nodes "
+          "kept on the edges the worst hex stayed below scaled Jacobian " +
+          std::to_string(options.fit.retry_below).substr(0, 4) + ", so the kept attempt (of " +
+          std::to_string(out.fit.attempts) + ") let them slide onto the faces beside the edges");
     if (out.quality.scaled_jacobian.below_0 > 0)
       out.quality.warnings.push_back(std::to_string(out.quality.scaled_jacobian.below_0) +
-                                     " hexes are inverted after fitting the curved bodies, most likely along a sharp "
-                                     "edge that the lattice meets obliquely on a solid that is no extrusion along an "
-                                     "axis (a tilted cylinder's rims: not yet captured, see the README's boundary "
-                                     "fitting); a solver will reject these hexes");
+                                     " hexes are inverted after fitting the curved bodies (best of " +
+                                     std::to_string(out.fit.attempts) +
+                                     " attempts), most likely along a sharp edge that the lattice meets obliquely "
+                                     "on a solid that is no extrusion along an axis (see the README's boundary "
+                                     "fitting); a solver will reject these hexes: finer bubbles along that edge "
+                                     "or a slightly moved body give another lattice");
   }
   if (out.improve.hexes_below_target_after > 0)
     out.quality.warnings.push_back(

@@ -625,6 +625,7 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   f.hexes_relabelled = 10;
   f.hexes_unpinched = 3;
   f.attempts = 2;
+  f.features_held = false;
   f.interface_quads = 20;
   f.interface_nodes = 30;
   f.feature_nodes = 4;
@@ -644,6 +645,7 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   EXPECT_EQ(pf.hexes_relabelled(), 10u);
   EXPECT_EQ(pf.hexes_unpinched(), 3u);
   EXPECT_EQ(pf.attempts(), 2u);
+  EXPECT_FALSE(pf.features_held());
   EXPECT_EQ(pf.interface_quads(), 20u);
   EXPECT_EQ(pf.interface_nodes(), 30u);
   EXPECT_EQ(pf.feature_nodes(), 4u);

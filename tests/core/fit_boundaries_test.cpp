@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -540,6 +541,109 @@ TEST(FitBoundaries, UntanglingATiltedCylinderLeavesNoInvertedHex) {
   const double exact = kPi * c.radius * c.radius * c.axis.norm();
   EXPECT_NEAR(testing::MeshMaterialVolumes(on->mesh).at(2), exact, 0.005 * exact);
   EXPECT_LE(FarthestInterfaceNode(on->mesh, c), 0.01);
+}
+
+// A tilted cylinder whose first attempt (the default settings alone) leaves hexes inverted
+// at a pinch of its rim: the retries make it again with other settings and keep the best
+// attempt, here one without an inverted hex (counted here, apart from the fit's figures).
+TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
+  Model m = Domain(-40, 40, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
+  Cylinder c;
+  c.base = {-2.98, -2.87, 0.56};
+  c.axis = {11.96, 20.9, 8.64};
+  c.radius = 11.67;
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions once;
+  once.fit.retries.clear();
+  const auto first = GenerateMesh(m, once, {});
+  const auto best = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  ASSERT_TRUE(best.ok()) << best.error().message;
+  EXPECT_EQ(first->fit.attempts, 1u);
+  double worst_first = 1.0, worst_best = 1.0;
+  EXPECT_GT(Inverted(first->mesh, &worst_first), 0u);  // the case needs a retry
+  EXPECT_GT(best->fit.attempts, 1u);
+  EXPECT_LE(best->fit.attempts, 1 + GenerateOptions().fit.retries.size());
+  EXPECT_EQ(Inverted(best->mesh, &worst_best), 0u) << "worst " << worst_best;
+  EXPECT_GE(worst_best, 0.3);
+  EXPECT_EQ(testing::CheckConformity(best->mesh, m.domain.box), "");
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(best->mesh).at(2), exact, 0.005 * exact);
+  EXPECT_LE(FarthestInterfaceNode(best->mesh, c), 0.01);
+}
+
+// The largest arc of the rim circle at axial position t_rim (0 or the length) between two
+// interface nodes on it (within `tolerance`) that follow each other around it; infinity
+// with fewer than two.
+double LargestRimGap(const HexMesh& mesh, const Cylinder& c, double t_rim, double tolerance = 2e-3) {
+  std::vector<char> in_iron(mesh.node_count(), 0), in_air(mesh.node_count(), 0);
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (int k = 0; k < 8; ++k) (mesh.hex_material[h] == 2 ? in_iron : in_air)[mesh.hexes[8 * h + k]] = 1;
+  const Eigen::Vector3d u = c.axis.normalized();
+  const Eigen::Vector3d e1 = u.cross(Eigen::Vector3d::UnitX()).normalized(), e2 = u.cross(e1);
+  std::vector<double> angles;
+  for (std::size_t v = 0; v < mesh.node_count(); ++v) {
+    if (!in_iron[v] || !in_air[v]) continue;
+    const Eigen::Vector3d d = mesh.node(v) - c.base - t_rim * u;
+    const double t = d.dot(u);
+    const Eigen::Vector3d radial = d - t * u;
+    if (std::hypot(t, radial.norm() - c.radius) <= tolerance) angles.push_back(std::atan2(radial.dot(e2), radial.dot(e1)));
+  }
+  if (angles.size() < 2) return std::numeric_limits<double>::infinity();
+  std::sort(angles.begin(), angles.end());
+  double gap = angles.front() + 2 * kPi - angles.back();
+  for (std::size_t i = 1; i < angles.size(); ++i) gap = std::max(gap, angles[i] - angles[i - 1]);
+  return gap * c.radius;
+}
+
+// A tilted cylinder whose first attempt keeps the nodes on its sharp rims and its hexes above
+// the bar: the report says the edges were held, and both rims carry interface nodes all
+// around (at most two bubble sizes apart).
+TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
+  Model m = Domain(-40, 40, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
+  Cylinder c;
+  c.base = {-5, -10, -20};
+  c.axis = {10, 20, 40};
+  c.radius = 9;
+  m.bodies.push_back({"iron", 2, c});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_TRUE(out->fit.features_held);
+  double worst = 1.0;
+  EXPECT_EQ(Inverted(out->mesh, &worst), 0u);
+  EXPECT_GE(worst, 0.3);
+  EXPECT_LE(LargestRimGap(out->mesh, c, 0.0), 2 * 1.34);
+  EXPECT_LE(LargestRimGap(out->mesh, c, c.axis.norm()), 2 * 1.34);
+  // Letting the nodes leave the edges instead (one attempt) loses the rims somewhere.
+  GenerateOptions free_nodes;
+  free_nodes.fit.feature_nodes = FeatureNodes::kFree;
+  free_nodes.fit.retries.clear();
+  const auto loose = GenerateMesh(m, free_nodes, {});
+  ASSERT_TRUE(loose.ok()) << loose.error().message;
+  EXPECT_FALSE(loose->fit.features_held);
+  EXPECT_GT(std::max(LargestRimGap(loose->mesh, c, 0.0), LargestRimGap(loose->mesh, c, c.axis.norm())), 2 * 1.34);
+}
+
+TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
+  Model m = Domain(-16, 16, 4);
+  Cylinder c;
+  c.base = {-4, -4, -8};
+  c.axis = {4, 4, 8};
+  c.radius = 4;
+  m.bodies.push_back({"iron", 2, c});
+  for (double t : {0.0, -0.5, 1.5, std::nan("")}) {
+    for (int where = 0; where < 2; ++where) {
+      GenerateOptions o;
+      if (where == 0) o.fit.untangle_below = t;
+      else o.fit.retries.assign(1, FitAttempt{t, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches});
+      const auto r = GenerateMesh(m, o, {});
+      ASSERT_FALSE(r.ok()) << t;
+      EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+      EXPECT_NE(r.error().message.find("untangling threshold"), std::string::npos) << r.error().message;
+    }
+  }
 }
 
 }  // namespace

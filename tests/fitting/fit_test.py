@@ -4,8 +4,8 @@ per ctest test (label `fitting`):
 
     fit_test.py --cli build/client/hexmesh [--server build/server/hexmesh-server] --work DIR CASE
 
-Meshing cases (TEAM 7 from primitives, DXF and STL; a cylinder along y, a sphere-like STL, a
-wedge pole tip, a thin slanted plate) run `hexmesh mesh MODEL --local` to .msh and .vtu
+Meshing cases (TEAM 7 from primitives, DXF and STL; a cylinder along y and one along
+(1, 1, 2), a sphere-like STL, a wedge pole tip, a thin slanted plate) run `hexmesh mesh MODEL --local` to .msh and .vtu
 with --stats-json and check the files with tests/tools/verify_mesh.py --fit-spec: all
 hexahedra, conforming, min scaled Jacobian >= 0.3, every material volume within 0.5 % of
 the exact one, every interface node within 1 % of its local size from the true surface,
@@ -221,6 +221,74 @@ def case_cylinder(c):
     a = cyl["axis"]
     exact = math.pi * cyl["radius"] ** 2 * math.sqrt(a["x"] ** 2 + a["y"] ** 2 + a["z"] ** 2)
     mesh_and_verify(c, model, {"fromModel": True, "volumes": {"1": 80 ** 3 - exact, "2": exact}})
+
+
+def rim_gaps(msh, cyl, tolerance=2e-3):
+    """For each rim circle of cylinder `cyl` (the model's dict): the interface nodes of the
+    .msh (nodes of hexes of both materials, read by meshio) within `tolerance` of it, and the
+    largest arc between two of them that follow each other around it."""
+    import meshio
+    import numpy as np
+    m = meshio.read(msh)
+    hexes = np.concatenate([b.data for b in m.cells if b.type == "hexahedron"])
+    mats = np.concatenate([m.cell_data["gmsh:physical"][i] for i, b in enumerate(m.cells) if b.type == "hexahedron"])
+    seen = {}
+    for mat in set(mats.tolist()):
+        seen[mat] = np.zeros(len(m.points), bool)
+        seen[mat][hexes[mats == mat].ravel()] = True
+    both = np.logical_and(*[seen[k] for k in sorted(seen)[:2]])
+    p = m.points[both]
+    base = np.array([cyl["base"][k] for k in "xyz"], float)
+    axis = np.array([cyl["axis"][k] for k in "xyz"], float)
+    length = np.linalg.norm(axis)
+    u = axis / length
+    e1 = np.cross(u, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    out = []
+    for t_rim in (0.0, length):
+        d = p - base - t_rim * u
+        t = d @ u
+        radial = d - np.outer(t, u)
+        r = np.linalg.norm(radial, axis=1)
+        on = np.hypot(t, r - cyl["radius"]) <= tolerance
+        angles = np.sort(np.arctan2(radial[on] @ e2, radial[on] @ e1))
+        if len(angles) < 2:
+            out.append((int(on.sum()), float("inf")))
+            continue
+        gaps = np.diff(np.concatenate([angles, angles[:1] + 2 * math.pi]))
+        out.append((int(on.sum()), float(gaps.max() * cyl["radius"])))
+    return out
+
+
+def case_tilted_cylinder(c):
+    """A cylinder along (1, 1, 2): the 3D method with its rims met obliquely by the lattice.
+    The bars as for the others and no inverted hex. The rims: when the report says the
+    sharp edges were held (fit.features_held), each rim circle has interface nodes on it
+    (within the tessellation's 1e-3) at most 2 bubble sizes apart around it; when it says
+    they were not, a warning must say they are rounded (this case: rounded, README)."""
+    model = os.path.join(MODELS, "tilted_cylinder.json")
+    m = json.load(open(model))
+    cyl = m["bodies"][0]["cylinder"]
+    a = cyl["axis"]
+    exact = math.pi * cyl["radius"] ** 2 * math.sqrt(a["x"] ** 2 + a["y"] ** 2 + a["z"] ** 2)
+    s = mesh_and_verify(c, model, {"fromModel": True, "volumes": {"1": 80 ** 3 - exact, "2": exact}})
+    if not s:
+        return
+    c.check(s.get("scaled_jacobian", {}).get("below_0", 1) == 0, f"inverted hexes: {s.get('scaled_jacobian')}")
+    size = m["density"]["bubbles"][0]["size"]
+    held = s.get("fit", {}).get("features_held", False)
+    rounded = [w for w in s.get("warnings", []) if "sharp edges" in w and "rounded" in w]
+    c.figures["features_held"], c.figures["attempts"] = held, s.get("fit", {}).get("attempts")
+    c.check(held or rounded, "the report says the sharp edges were not held, but no warning says they are rounded")
+    for k, (n, gap) in enumerate(rim_gaps(c.path("tilted_cylinder.msh"), cyl)):
+        print(f"rim {k}: {n} interface nodes on it, largest arc between them {gap:.3f} (bubble size {size}; "
+              f"edges {'held' if held else 'rounded'})")
+        c.figures[f"rim{k}_nodes"], c.figures[f"rim{k}_largest_gap"] = n, round(gap, 4)
+        if held:
+            c.check(gap <= 2 * size, f"rim {k}: the report says the edges were held, but its nodes leave an arc of "
+                                     f"{gap:.3f} > {2 * size} uncovered")
+    c.write_json("figures.json", c.figures)
 
 
 def write_sphere_stl(path, radius=20.0, size=2.0):
@@ -538,6 +606,7 @@ CASES = {
     "team7_dxf": case_team7_dxf,
     "team7_stl": case_team7_stl,
     "cylinder": case_cylinder,
+    "tilted_cylinder": case_tilted_cylinder,
     "sphere_stl": case_sphere_stl,
     "wedge": case_wedge,
     "thin_layer": case_thin_layer,
