@@ -72,6 +72,27 @@ std::uint32_t FaceNeighbour(const std::vector<std::uint32_t>& conn, const Incide
   return kNone;
 }
 
+// Groups of the hexes hs at node v joined across the faces at v: join(i, f, j) says whether
+// face f of hs[i], shared with hs[j], joins them. The group (a representative index into
+// hs) of each hex.
+template <class Join>
+std::vector<int> GroupsAtNode(const std::vector<std::uint32_t>& conn, const Incidence& inc, std::uint32_t v,
+                              const std::vector<std::uint32_t>& hs, Join join) {
+  std::vector<int> group(hs.size());
+  for (std::size_t i = 0; i < hs.size(); ++i) group[i] = static_cast<int>(i);
+  std::function<int(int)> find = [&](int i) { return group[i] == i ? i : group[i] = find(group[i]); };
+  for (std::size_t i = 0; i < hs.size(); ++i)
+    for (int f = 0; f < 6; ++f) {
+      const FaceKey q = FaceNodes(conn, hs[i], f);
+      if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+      const auto j = std::find(hs.begin(), hs.end(), FaceNeighbour(conn, inc, hs[i], f));
+      if (j != hs.end() && join(i, f, static_cast<std::size_t>(j - hs.begin())))
+        group[find(static_cast<int>(i))] = find(static_cast<int>(j - hs.begin()));
+    }
+  for (std::size_t i = 0; i < hs.size(); ++i) group[i] = find(static_cast<int>(i));
+  return group;
+}
+
 Eigen::Vector3d Pos(const std::vector<double>& xyz, std::uint32_t v) {
   return {xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]};
 }
@@ -353,18 +374,10 @@ class Fitter {
           std::vector<char> in(hs.size());
           for (std::size_t i = 0; i < hs.size(); ++i) in[i] = OwnerConst(hs[i]) == s;
           if (std::count(in.begin(), in.end(), 1) == 0 || std::count(in.begin(), in.end(), 0) == 0) continue;
-          std::vector<int> group(hs.size());
-          for (std::size_t i = 0; i < hs.size(); ++i) group[i] = static_cast<int>(i);
-          std::function<int(int)> find = [&](int i) { return group[i] == i ? i : group[i] = find(group[i]); };
-          for (std::size_t i = 0; i < hs.size(); ++i)
-            for (int f = 0; f < 6; ++f) {
-              const FaceKey q = FaceNodes(mesh_.hexes, hs[i], f);
-              if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
-              const auto j = std::find(hs.begin(), hs.end(), FaceNeighbour(mesh_.hexes, inc, hs[i], f));
-              if (j != hs.end() && in[j - hs.begin()] == in[i]) group[find(static_cast<int>(i))] = find(static_cast<int>(j - hs.begin()));
-            }
+          const std::vector<int> group =
+              GroupsAtNode(mesh_.hexes, inc, v, hs, [&](std::size_t i, int, std::size_t j) { return in[i] == in[j]; });
           std::map<int, std::vector<std::size_t>> groups;
-          for (std::size_t i = 0; i < hs.size(); ++i) groups[find(static_cast<int>(i))].push_back(i);
+          for (std::size_t i = 0; i < hs.size(); ++i) groups[group[i]].push_back(i);
           if (groups.size() <= 2) continue;  // one group each side: a manifold interface at v
           const std::vector<std::size_t>* smallest = nullptr;
           double least = std::numeric_limits<double>::infinity();
@@ -670,18 +683,9 @@ class Fitter {
       std::vector<std::uint32_t> hs;
       for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
         if (side(*it)) hs.push_back(*it);
-      std::vector<int> group(hs.size());
-      for (std::size_t i = 0; i < hs.size(); ++i) group[i] = static_cast<int>(i);
-      std::function<int(int)> find = [&](int i) { return group[i] == i ? i : group[i] = find(group[i]); };
-      for (std::size_t i = 0; i < hs.size(); ++i)
-        for (int f = 0; f < 6; ++f) {
-          const FaceKey q = FaceNodes(mesh_.hexes, hs[i], f);
-          if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
-          if (sheet.count(std::uint64_t{hs[i]} * 6 + static_cast<std::uint64_t>(f))) continue;
-          const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, hs[i], f);
-          const auto j = std::find(hs.begin(), hs.end(), o);
-          if (j != hs.end()) group[find(static_cast<int>(i))] = find(static_cast<int>(j - hs.begin()));
-        }
+      const std::vector<int> group = GroupsAtNode(mesh_.hexes, inc, v, hs, [&](std::size_t i, int f, std::size_t) {
+        return !sheet.count(std::uint64_t{hs[i]} * 6 + static_cast<std::uint64_t>(f));
+      });
       // Per group: the outward normal from its sheet faces, then the copy's position.
       // (When the faces fold back on each other at the node their normals cancel; then the
       // copy goes towards the group's hexes instead.)
@@ -689,7 +693,7 @@ class Fitter {
       std::map<int, double> magnitude;
       const Eigen::Vector3d here = Pos(mesh_.xyz, v);
       for (std::size_t i = 0; i < hs.size(); ++i) {
-        const int g = find(static_cast<int>(i));
+        const int g = group[i];
         Eigen::Vector3d& n = normal.try_emplace(g, Eigen::Vector3d::Zero()).first->second;
         inward.try_emplace(g, Eigen::Vector3d::Zero()).first->second += Centroid(mesh_, hs[i]) - here;
         double& mag = magnitude.try_emplace(g, 0.0).first->second;
@@ -755,7 +759,7 @@ class Fitter {
         local_size_[c] = LocalSize(v);
         copy_of_group[g] = c;
       }
-      for (std::size_t i = 0; i < hs.size(); ++i) copy_of[key(v, hs[i])] = copy_of_group[find(static_cast<int>(i))];
+      for (std::size_t i = 0; i < hs.size(); ++i) copy_of[key(v, hs[i])] = copy_of_group[group[i]];
     }
     // The side's hexes use the copies; every sheet face becomes a hex between them.
     for (const auto& [k, c] : copy_of) {

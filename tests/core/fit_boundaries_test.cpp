@@ -431,6 +431,23 @@ TEST(FitBoundaries, AnInwardSurfaceIsTurnedAndMeshed) {
   EXPECT_NEAR(testing::MeshMaterialVolumes(out->mesh).at(2), exact, 0.005 * exact);
 }
 
+Cylinder MakeCylinder(const Eigen::Vector3d& base, const Eigen::Vector3d& axis, double radius) {
+  Cylinder c;
+  c.base = base;
+  c.axis = axis;
+  c.radius = radius;
+  return c;
+}
+
+// An iron cylinder in an 80^3 air box of base size 4 with one bubble of size 1.34 (the
+// tilted cylinders of bench/tilted_cylinders.py).
+Model CylinderInBubble(const Cylinder& c) {
+  Model m = Domain(-40, 40, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
+  m.bodies.push_back({"iron", 2, c});
+  return m;
+}
+
 // Nodes where the hexes of `material` (or the others) fall into two groups or more, joined
 // across the faces at the node: a pinched interface (computed here, apart from the core).
 std::size_t PinchedNodes(const HexMesh& mesh, int material) {
@@ -517,13 +534,8 @@ TEST(FitBoundaries, ATiltedCylindersLabelsAreMadeManifold) {
 // volume within 0.5 %, interface nodes within 1 % of the local size from the cylinder);
 // without untangling hexes stay inverted (the step matters), and ImproveQuality adds none.
 TEST(FitBoundaries, UntanglingATiltedCylinderLeavesNoInvertedHex) {
-  Model m = Domain(-40, 40, 4);
-  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
-  Cylinder c;
-  c.base = {-10, -10, -20};
-  c.axis = {20, 20, 40};
-  c.radius = 12;
-  m.bodies.push_back({"iron", 2, c});
+  const Cylinder c = MakeCylinder({-10, -10, -20}, {20, 20, 40}, 12);
+  const Model m = CylinderInBubble(c);
   GenerateOptions without;
   without.fit.untangling = Untangling::kOff;
   const auto off = GenerateMesh(m, without, {});
@@ -547,13 +559,8 @@ TEST(FitBoundaries, UntanglingATiltedCylinderLeavesNoInvertedHex) {
 // at a pinch of its rim: the retries make it again with other settings and keep the best
 // attempt, here one without an inverted hex (counted here, apart from the fit's figures).
 TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
-  Model m = Domain(-40, 40, 4);
-  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
-  Cylinder c;
-  c.base = {-2.98, -2.87, 0.56};
-  c.axis = {11.96, 20.9, 8.64};
-  c.radius = 11.67;
-  m.bodies.push_back({"iron", 2, c});
+  const Cylinder c = MakeCylinder({-2.98, -2.87, 0.56}, {11.96, 20.9, 8.64}, 11.67);
+  const Model m = CylinderInBubble(c);
   GenerateOptions once;
   once.fit.retries.clear();
   const auto first = GenerateMesh(m, once, {});
@@ -601,13 +608,8 @@ double LargestRimGap(const HexMesh& mesh, const Cylinder& c, double t_rim, doubl
 // the bar: the report says the edges were held, and both rims carry interface nodes all
 // around (at most two bubble sizes apart).
 TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
-  Model m = Domain(-40, 40, 4);
-  m.density.bubbles.push_back({{0, 0, 0}, 36, 1.34});
-  Cylinder c;
-  c.base = {-5, -10, -20};
-  c.axis = {10, 20, 40};
-  c.radius = 9;
-  m.bodies.push_back({"iron", 2, c});
+  const Cylinder c = MakeCylinder({-5, -10, -20}, {10, 20, 40}, 9);
+  const Model m = CylinderInBubble(c);
   const auto out = GenerateMesh(m, {}, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_TRUE(out->fit.features_held);
