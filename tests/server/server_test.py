@@ -543,9 +543,11 @@ def case_sigterm(c):
     log = s.log()
     c.check("draining" in log and "stopped" in log, f"server log: {log[-2000:]}")
     statuses = [call_status_of(line) for line in s.call_lines()]
-    # The CLI's retry policy (client/connection.h) tries UNAVAILABLE 5 times in all: with one
-    # address, every attempt reaches the draining server.
-    c.check(statuses.count("OK") == 1 and statuses.count("UNAVAILABLE") == 5, f"calls: {statuses}")
+    # The CLI's retry policy (client/connection.h) tries UNAVAILABLE 5 times in all. The
+    # attempts that reach the draining server are logged as UNAVAILABLE; once the server
+    # has closed its listener a later attempt is refused before it reaches the server (CI
+    # saw 4 of 5 logged once), so at least one and at most five are logged.
+    c.check(statuses.count("OK") == 1 and 1 <= statuses.count("UNAVAILABLE") <= 5, f"calls: {statuses}")
 
 
 def hex_volumes(np, xyz, hexes):
