@@ -7,12 +7,16 @@ Meshes nine cylinders whose axes are no coordinate axis (sizes, positions and di
 chosen so the lattice meets their rims at different angles and phases; case 1 is the README's
 tilted cylinder) with `hexmesh mesh MODEL --local --stats-json`, in an 80^3 air box of base
 size 4 with one bubble of size 1.34 (case 5: a 40^3 box, bubble size 1.5), and prints per
-case: hexes, hexes unpinched, fit seconds, inverted hexes after fitting and at the end, the
-minimum scaled Jacobian, the iron's volume error and the largest interface-node distance
-(relative to the local size). The last line sums the inverted hexes and gives the worst
-minimum. Exit status 0 when no case has an inverted hex, 1 otherwise, 2 on a failed run.
+case: hexes, hexes unpinched, fit seconds, attempts, whether the rims were held and how many
+of their nodes were let go, inverted hexes after fitting and at the end, the minimum scaled
+Jacobian, the iron's volume error and the largest interface-node distance (relative to the
+local size); with --rims also the largest arc of each rim without an interface node on it
+(held rims: about 2, one bubble size and a half). The last line sums the inverted hexes and
+gives the worst minimum. Exit status 0 when no case has an inverted hex, 1 otherwise, 2 on a failed run.
 """
 import argparse
+import contextlib
+import io
 import json
 import math
 import os
@@ -69,6 +73,16 @@ def model(case):
                         "maxElements": 2000000}}
 
 
+def rims(msh, case):
+    """' rim gaps G0 G1': the largest arc (length units) of each rim without an interface node."""
+    sys.path.insert(0, os.path.join(ROOT, "tests", "fitting"))
+    from fit_test import rim_gaps
+    cyl = model(case)["bodies"][0]["cylinder"]
+    with contextlib.redirect_stdout(io.StringIO()):  # meshio's reader prints a blank line
+        gaps = rim_gaps(msh, cyl)
+    return " rim gaps " + " ".join(f"{gap:.2f}" for _, gap in gaps)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--hexmesh", default=os.path.join(ROOT, "build", "client", "hexmesh"))
@@ -76,6 +90,9 @@ def main():
     ap.add_argument("--random", type=int, metavar="N",
                     help="N random cylinders instead (axis, radius 6-13, length 25-50, centre within 8 of the origin)")
     ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
+    ap.add_argument("--rims", action="store_true",
+                    help="also write each mesh and print the largest arc of each rim without an interface "
+                         "node on it (tests/fitting/fit_test.py's rim_gaps, meshio)")
     a = ap.parse_args()
     cases = CASES if a.random is None else random_cases(a.random, a.seed)
     total, worst = 0, 1.0
@@ -85,8 +102,9 @@ def main():
                 continue
             path, stats = os.path.join(tmp, f"c{i}.json"), os.path.join(tmp, f"c{i}.stats.json")
             json.dump(model(case), open(path, "w"))
-            r = subprocess.run([a.hexmesh, "mesh", path, "--local", "-q", "--stats-json", stats],
-                               capture_output=True, text=True)
+            msh = os.path.join(tmp, f"c{i}.msh")
+            r = subprocess.run([a.hexmesh, "mesh", path, "--local", "-q", "--stats-json", stats] +
+                               (["-o", msh] if a.rims else []), capture_output=True, text=True)
             if r.returncode != 0:
                 print(f"case {i}: hexmesh exited {r.returncode}: {r.stderr.strip()[-500:]}")
                 return 2
@@ -97,9 +115,10 @@ def main():
             total += inverted
             worst = min(worst, sj["min"])
             print(f"case {i}: base {case[4]} axis {case[5]} r {case[6]}: hexes {s['hexes']} unpinched {fit.get('hexes_unpinched', 0)} "
-                  f"fit {fit['seconds']:.2f} s attempts {fit.get('attempts', 1)} edges {'held' if fit.get('features_held', True) else 'rounded'} inverted after fit {fit.get('inverted_after_fit', 0)} "
+                  f"fit {fit['seconds']:.2f} s attempts {fit.get('attempts', 1)} edges {'held' if fit.get('features_held', True) else 'rounded'} "
+                  f"released {fit.get('feature_nodes_released', 0)} of {fit.get('feature_nodes', 0)} inverted after fit {fit.get('inverted_after_fit', 0)} "
                   f"final {inverted} min SJ {sj['min']:.3f} iron volume {100 * iron['relative_error']:+.3f} % "
-                  f"distance {fit['max_distance_relative']:.1e}", flush=True)
+                  f"distance {fit['max_distance_relative']:.1e}" + (rims(msh, case) if a.rims else ""), flush=True)
     print(f"total inverted {total}, worst min SJ {worst:.3f}")
     return 0 if total == 0 else 1
 

@@ -306,7 +306,7 @@ class Fitter {
     RebuildQuads(inc);
     Measure(inc);
     fig_.features_held = general.empty() || options_.untangling == Untangling::kOff ||
-                         options_.feature_nodes == FeatureNodes::kStayOnFeatures;
+                         fig_.feature_nodes_released == 0;
     fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ctx_.report("fit", 1.0, "done");
     return fig_;
@@ -1212,7 +1212,89 @@ class Fitter {
   // (bench/tilted_cylinders.py; bench/results/2026-12-15-tilted-cylinders.txt) 0.2 leaves as
   // many inverted hexes as 0.5 and minima near 0.25 instead of 0.5 where none is inverted;
   // higher thresholds cost two to ten times the time and move rim nodes off the rims.
+  // Untangling; with FeatureNodes::kReleaseWherePoor, the nodes on sharp edges are held first
+  // and only those of hexes still below retry_below are then let go (those of the hexes
+  // around them when that lets none go), up to kReleaseStages times, each untangling again:
+  // an edge is rounded only where holding it fails.
+  static constexpr int kReleaseStages = 4;
   void Untangle3D(const std::vector<int>& general) {
+    UntangleRounds(general);
+    if (options_.feature_nodes == FeatureNodes::kFree) ReturnToEdges();
+    if (options_.feature_nodes != FeatureNodes::kReleaseWherePoor) return;
+    const Incidence inc(mesh_.hexes, mesh_.node_count());
+    auto release = [&](std::uint32_t v) {
+      const auto on = on_patches_.find(v);
+      return on != on_patches_.end() && on->second.size() >= 2 && projected_.count(v) && released_.insert(v).second;
+    };
+    for (int stage = 0; stage < kReleaseStages; ++stage) {
+      std::vector<std::uint32_t> poor;
+      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h) {
+        bool touched = changed_hex_[h] != 0;
+        for (int c = 0; c < 8 && !touched; ++c) touched = moved_node_[mesh_.hexes[8 * h + c]] != 0;
+        if (touched && HexSJ(h) < options_.retry_below) poor.push_back(h);
+      }
+      std::size_t let_go = 0;
+      for (std::uint32_t h : poor)
+        for (int c = 0; c < 8; ++c) let_go += release(mesh_.hexes[8 * h + c]);
+      if (let_go == 0)
+        for (std::uint32_t h : poor)
+          for (int c = 0; c < 8; ++c) {
+            const std::uint32_t v = mesh_.hexes[8 * h + c];
+            for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+              for (int k = 0; k < 8; ++k) let_go += release(mesh_.hexes[8 * *it + k]);
+          }
+      if (let_go == 0) break;
+      UntangleRounds(general);
+    }
+    ReturnToEdges();
+  }
+
+  double HexSJ(std::uint32_t h) const {
+    std::array<Eigen::Vector3d, 8> c;
+    for (int k = 0; k < 8; ++k) c[k] = Pos(mesh_.xyz, mesh_.hexes[8 * h + k]);
+    return ScaledJacobian(c);
+  }
+
+  // After untangling that let nodes on sharp edges go (kReleaseWherePoor, kFree): each goes
+  // back onto its edge (the closest point) where the hexes at it then stay at or above
+  // retry_below (or no worse than they were), two passes in node order; the edge nodes left
+  // off their edge are counted (FitFigures::feature_nodes_released). Corners are not moved.
+  void ReturnToEdges() {
+    const Incidence inc(mesh_.hexes, mesh_.node_count());
+    std::vector<std::uint32_t> edge_nodes;
+    for (const auto& [v, ps] : on_patches_)
+      if (ps.size() == 2 && projected_.count(v)) edge_nodes.push_back(v);
+    std::sort(edge_nodes.begin(), edge_nodes.end());
+    auto worst_at = [&](std::uint32_t v) {
+      double m = 1.0;
+      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) m = std::min(m, HexSJ(*it));
+      return m;
+    };
+    auto off_edge = [&](std::uint32_t v, Eigen::Vector3d* onto) {
+      const std::vector<int>& ps = on_patches_.at(v);
+      const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+      *onto = ClosestOnFeature(projected_.at(v), ps[0], ps[1], p);
+      return (*onto - p).norm() > 1e-9 * LocalSize(v);
+    };
+    for (int pass = 0; pass < 2; ++pass)
+      for (std::uint32_t v : edge_nodes) {
+        Eigen::Vector3d q;
+        if (!off_edge(v, &q)) continue;
+        const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+        const double before = worst_at(v);
+        for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
+        if (worst_at(v) >= std::min(options_.retry_below, before)) moved_node_[v] = 1;
+        else
+          for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = p[a];
+      }
+    fig_.feature_nodes_released = 0;
+    for (std::uint32_t v : edge_nodes) {
+      Eigen::Vector3d q;
+      fig_.feature_nodes_released += off_edge(v, &q);
+    }
+  }
+
+  void UntangleRounds(const std::vector<int>& general) {
     const double kUntangleBelow = options_.untangle_below;
     const Incidence inc(mesh_.hexes, mesh_.node_count());
     std::vector<char> is_general(model_.bodies.size(), 0);
@@ -1309,7 +1391,7 @@ class Fitter {
           const SolidIndex* surface = fr->second == Freedom::kOnSurface ? SolidOf(projected_.at(v))->index.get() : nullptr;
           // A node on a sharp edge slides along it (a corner stays): the edge is kept.
           const std::vector<int>* edge = nullptr;
-          if (surface && options_.feature_nodes == FeatureNodes::kStayOnFeatures)
+          if (surface && options_.feature_nodes != FeatureNodes::kFree && !released_.count(v))
             if (const auto on = on_patches_.find(v); on != on_patches_.end() && on->second.size() >= 2) edge = &on->second;
           auto place = [&](Eigen::Vector3d q) {
             if (edge != nullptr)
@@ -1549,6 +1631,7 @@ class Fitter {
   std::unordered_map<std::uint32_t, std::vector<int>> on_patches_;  // SnapToFeatures: node -> its patches
   bool true_normals_ = false;  // PadSide sets surface nodes' copies off along SurfaceNormalAt
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
+  std::unordered_set<std::uint32_t> released_;  // Untangle3D: nodes on sharp edges let go (kReleaseWherePoor)
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
 };
 

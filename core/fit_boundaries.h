@@ -22,15 +22,17 @@
 //      material move, surface nodes slide along the surface, nodes on sharp edges along
 //      the edge). An attempt whose worst hex stays below FitOptions::retry_below is made
 //      again from the input mesh with the settings of FitOptions::retries (the later ones
-//      let edge nodes leave the edges), and the best attempt is kept;
+//      let the edge nodes of the poorest hexes leave the edges, the last ones all edge
+//      nodes; each goes back onto its edge afterwards where its hexes allow), and the best
+//      attempt is kept;
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
 // again for each earlier sheet through the same node). Rectilinear bodies are untouched:
 // their faces lie on the DRM planes and stay exact. A mesh without solids is left
 // bit-identical. Not fully captured: sharp edges of solids that are no extrusions where the
-// lattice meets them obliquely are rounded when holding their nodes on them leaves poor
-// hexes (34 of 117 tilted cylinders in bench/tilted_cylinders.py), and can keep a few
-// inverted hexes after every attempt (1 of 117; README).
+// lattice meets them obliquely are rounded where holding their nodes on them leaves poor
+// hexes (FitFigures::feature_nodes_released; bench/tilted_cylinders.py and the README give
+// how often and how many).
 #pragma once
 
 #include <cstdint>
@@ -73,6 +75,10 @@ enum class PaddingNormals {
 enum class FeatureNodes {
   kStayOnFeatures,  // slide along their edge; corners stay (default: the edges are kept)
   kFree,            // slide along the surface like the others (may leave the edge)
+  // held as kStayOnFeatures; then the nodes of the hexes still below FitOptions::retry_below
+  // are let go (kFree for them alone) and untangled again, up to three times: the edge is
+  // rounded only where holding it leaves poor hexes (FitFigures::feature_nodes_released)
+  kReleaseWherePoor,
 };
 
 // One attempt of the 3D method (see FitOptions::retries).
@@ -114,6 +120,11 @@ struct FitOptions {
       {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
       {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
       {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kStayOnFeatures},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor},
       {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
       {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
       {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
@@ -157,6 +168,9 @@ struct FitFigures {
   // False when the kept attempt let the 3D method's nodes on sharp edges leave them
   // (FeatureNodes::kFree): the edges are then rounded where the untangling moved them.
   bool features_held = true;
+  // Nodes on sharp edges that the kept attempt let go (FeatureNodes::kReleaseWherePoor); 0 for
+  // the other settings (kFree lets every one go: features_held is then false).
+  std::uint64_t feature_nodes_released = 0;
   std::vector<MaterialVolumeError> volumes;  // one per material with hexes, sorted by material
   double seconds = 0.0;
 };

@@ -135,7 +135,12 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
           "sharp edges of the curved bodies are rounded where the lattice meets them obliquely: with their nodes "
           "kept on the edges the worst hex stayed below scaled Jacobian " +
           std::to_string(options.fit.retry_below).substr(0, 4) + ", so the kept attempt (of " +
-          std::to_string(out.fit.attempts) + ") let them slide onto the faces beside the edges");
+          std::to_string(out.fit.attempts) + ") let " +
+          (out.fit.feature_nodes_released > 0
+               ? std::to_string(out.fit.feature_nodes_released) + " of the " + std::to_string(out.fit.feature_nodes) +
+                     " nodes on them (those of the poorest hexes)"
+               : std::string("them")) +
+          " slide onto the faces beside the edges");
     if (out.quality.scaled_jacobian.below_0 > 0)
       out.quality.warnings.push_back(std::to_string(out.quality.scaled_jacobian.below_0) +
                                      " hexes are inverted after fitting the curved bodies (best of " +

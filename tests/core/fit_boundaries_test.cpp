@@ -628,6 +628,44 @@ TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
   EXPECT_GT(std::max(LargestRimGap(loose->mesh, c, 0.0), LargestRimGap(loose->mesh, c, c.axis.norm())), 2 * 1.34);
 }
 
+// The README's tilted cylinder, one attempt each: holding every rim node on the rims leaves
+// hexes below the bar; letting go of only the rim nodes of those hexes (kReleaseWherePoor)
+// reaches it with few nodes let go, and leaves the rims covered better than letting every
+// rim node go (kFree). Rim gaps are measured here, from the mesh, apart from the figures.
+TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
+  const Cylinder c = MakeCylinder({-10, -10, -20}, {20, 20, 40}, 12);
+  const Model m = CylinderInBubble(c);
+  auto once = [&](FeatureNodes f) {
+    GenerateOptions o;
+    o.fit.feature_nodes = f;
+    o.fit.retries.clear();
+    auto out = GenerateMesh(m, o, {});
+    EXPECT_TRUE(out.ok()) << out.error().message;
+    return out;
+  };
+  auto widest_gap = [&](const HexMesh& mesh) {
+    return std::max(LargestRimGap(mesh, c, 0.0), LargestRimGap(mesh, c, c.axis.norm()));
+  };
+  const auto held = once(FeatureNodes::kStayOnFeatures);
+  const auto released = once(FeatureNodes::kReleaseWherePoor);
+  const auto free_nodes = once(FeatureNodes::kFree);
+  ASSERT_TRUE(held.ok() && released.ok() && free_nodes.ok());
+  double worst_held = 1.0, worst_released = 1.0, worst_free = 1.0;
+  Inverted(held->mesh, &worst_held);
+  Inverted(free_nodes->mesh, &worst_free);
+  EXPECT_LT(worst_held, 0.3);  // the case needs nodes let go
+  EXPECT_TRUE(held->fit.features_held);
+  EXPECT_EQ(held->fit.feature_nodes_released, 0u);
+  EXPECT_EQ(Inverted(released->mesh, &worst_released), 0u) << "worst " << worst_released;
+  EXPECT_GE(worst_released, 0.3);
+  EXPECT_FALSE(released->fit.features_held);
+  EXPECT_GT(released->fit.feature_nodes_released, 0u);
+  EXPECT_LE(released->fit.feature_nodes_released * 10, released->fit.feature_nodes);  // at most a tenth
+  EXPECT_FALSE(free_nodes->fit.features_held);
+  EXPECT_LT(widest_gap(released->mesh), widest_gap(free_nodes->mesh));
+  EXPECT_LE(FarthestInterfaceNode(released->mesh, c), 0.01);
+}
+
 TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
   Model m = Domain(-16, 16, 4);
   Cylinder c;

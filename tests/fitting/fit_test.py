@@ -266,7 +266,9 @@ def case_tilted_cylinder(c):
     The bars as for the others and no inverted hex. The rims: when the report says the
     sharp edges were held (fit.features_held), each rim circle has interface nodes on it
     (within the tessellation's 1e-3) at most 2 bubble sizes apart around it; when it says
-    they were not, a warning must say they are rounded (this case: rounded, README)."""
+    they were not, a warning must say they are rounded (this case: rounded, README), and when
+    only some rim nodes were let go (fit.feature_nodes_released) no arc without a node is
+    longer than that many more spacings."""
     model = os.path.join(MODELS, "tilted_cylinder.json")
     m = json.load(open(model))
     cyl = m["bodies"][0]["cylinder"]
@@ -279,7 +281,9 @@ def case_tilted_cylinder(c):
     size = m["density"]["bubbles"][0]["size"]
     held = s.get("fit", {}).get("features_held", False)
     rounded = [w for w in s.get("warnings", []) if "sharp edges" in w and "rounded" in w]
+    released = s.get("fit", {}).get("feature_nodes_released", 0)
     c.figures["features_held"], c.figures["attempts"] = held, s.get("fit", {}).get("attempts")
+    c.figures["feature_nodes_released"] = released
     c.check(held or rounded, "the report says the sharp edges were not held, but no warning says they are rounded")
     for k, (n, gap) in enumerate(rim_gaps(c.path("tilted_cylinder.msh"), cyl)):
         print(f"rim {k}: {n} interface nodes on it, largest arc between them {gap:.3f} (bubble size {size}; "
@@ -288,6 +292,12 @@ def case_tilted_cylinder(c):
         if held:
             c.check(gap <= 2 * size, f"rim {k}: the report says the edges were held, but its nodes leave an arc of "
                                      f"{gap:.3f} > {2 * size} uncovered")
+        elif released > 0:
+            # Only `released` rim nodes were let go: an arc between held nodes spans at most
+            # released + 1 of their spacings.
+            c.check(gap <= 2 * size * (released + 1),
+                    f"rim {k}: the report says {released} rim nodes were let go, but its nodes leave an arc of "
+                    f"{gap:.3f} > {2 * size * (released + 1):.2f} uncovered")
     c.write_json("figures.json", c.figures)
 
 
