@@ -64,13 +64,13 @@ def pt(p):
     return {"x": p[0], "y": p[1], "z": p[2]}
 
 
-def model(case):
+def model(case, curvature=0.0):
     half, centre, br, bs, base, axis, r = case
     return {"name": "tilted cylinder",
             "domain": {"box": {"min": pt((-half,) * 3), "max": pt((half,) * 3)}, "material": 1, "name": "air"},
             "bodies": [{"name": "iron", "material": 2, "cylinder": {"base": pt(base), "axis": pt(axis), "radius": r}}],
             "density": {"baseSize": 4, "bubbles": [{"center": pt(centre), "radius": br, "size": bs}],
-                        "maxElements": 2000000}}
+                        "maxElements": 2000000 if curvature == 0 else 20000000, "curvatureSize": curvature}}
 
 
 def rims(msh, case):
@@ -90,6 +90,8 @@ def main():
     ap.add_argument("--random", type=int, metavar="N",
                     help="N random cylinders instead (axis, radius 6-13, length 25-50, centre within 8 of the origin)")
     ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
+    ap.add_argument("--curvature", type=float, default=0.0,
+                    help="density.curvatureSize of the requests (default 0: the bubbles alone)")
     ap.add_argument("--rims", action="store_true",
                     help="also write each mesh and print the largest arc of each rim without an interface "
                          "node on it (tests/fitting/fit_test.py's rim_gaps, meshio)")
@@ -101,7 +103,7 @@ def main():
             if a.case is not None and i != a.case:
                 continue
             path, stats = os.path.join(tmp, f"c{i}.json"), os.path.join(tmp, f"c{i}.stats.json")
-            json.dump(model(case), open(path, "w"))
+            json.dump(model(case, a.curvature), open(path, "w"))
             msh = os.path.join(tmp, f"c{i}.msh")
             r = subprocess.run([a.hexmesh, "mesh", path, "--local", "-q", "--stats-json", stats] +
                                (["-o", msh] if a.rims else []), capture_output=True, text=True)

@@ -269,6 +269,7 @@ Result<Model> ModelFromProto(const v1::MeshRequest& request, std::vector<std::st
   model.density.vertex_bubbles.radius = density.vertex_bubbles().radius();
   model.density.vertex_bubbles.size = density.vertex_bubbles().size();
   model.density.max_elements = density.max_elements();
+  model.density.curvature_size = density.curvature_size();
   return model;
 }
 

@@ -4,6 +4,7 @@ add_library(hexmesh_core
   bubbles.cpp
   build_mesh.cpp
   check_surface.cpp
+  curvature_sizing.cpp
   exact_volumes.cpp
   fit_boundaries.cpp
   generate_mesh.cpp

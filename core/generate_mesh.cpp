@@ -1,5 +1,6 @@
 // The pipeline driver: the stages of pipeline.h in order, each timed.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <thread>
@@ -9,6 +10,10 @@
 
 namespace hexmesh {
 namespace {
+
+// A fitted material whose volume is off the exact one by more than this (the bar,
+// 0.5 %) gets a warning naming the curvature size.
+constexpr double kVolumeWarning = 0.005;
 
 std::string Fixed(double v) {
   char buf[32];
@@ -146,9 +151,17 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                      " hexes are inverted after fitting the curved bodies (best of " +
                                      std::to_string(out.fit.attempts) +
                                      " attempts), most likely along a sharp edge that the lattice meets obliquely "
-                                     "on a solid that is no extrusion along an axis (see the README's boundary "
-                                     "fitting); a solver will reject these hexes: finer bubbles along that edge "
-                                     "or a slightly moved body give another lattice");
+                                     "or where the cells are coarse against a face's curvature (see the README's "
+                                     "boundary fitting); a solver will reject these hexes: finer bubbles along that "
+                                     "edge, density.curvatureSize (e.g. 0.15) or a slightly moved body give another "
+                                     "lattice");
+    for (const MaterialVolumeError& e : out.fit.volumes)
+      if (e.exact_known && std::abs(e.relative_error) > kVolumeWarning && model.density.curvature_size == 0)
+        out.quality.warnings.push_back("material " + std::to_string(e.material) + " (" + e.name + "): its volume is " +
+                                       Fixed(100 * e.relative_error) + " % off the exact one (more than " +
+                                       Fixed(100 * kVolumeWarning) +
+                                       " %): the chords of its curved faces; density.curvatureSize (e.g. 0.15) "
+                                       "refines the cells along them by their radius of curvature");
   }
   if (out.improve.hexes_below_target_after > 0)
     out.quality.warnings.push_back(

@@ -83,6 +83,10 @@ struct Density {
   std::vector<Bubble> bubbles;
   VertexBubbles vertex_bubbles;
   std::uint64_t max_elements = 0;  // 0 = the default budget (kDefaultMaxElements)
+  // Curvature size: along a solid's curved faces, cells of at most this fraction of the
+  // local radius of curvature (CurvatureBubbles, core/curvature_sizing.h). Dimensionless,
+  // [0, 1]; 0 (default) = the bubbles alone.
+  double curvature_size = 0.0;
 };
 
 inline constexpr std::uint64_t kDefaultMaxElements = 20'000'000;

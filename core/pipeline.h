@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/curvature_sizing.h"
 #include "core/divided_model.h"
 #include "core/fit_boundaries.h"
 #include "core/hex_mesh.h"
@@ -41,6 +42,8 @@ struct RecognizeOptions {
   SolidOptions solids;
   // Refinement of the solids' thin parts (ThinPartBubbles).
   ThinPartOptions thin_parts;
+  // Refinement along the solids' curved faces (CurvatureBubbles).
+  CurvatureOptions curvature;
 };
 
 // A body whose volume in the DRM differs from its exact volume (merged planes shrank it).
@@ -57,8 +60,8 @@ struct Recognition {
   // ones). Their axis-aligned planar faces give DRM planes; the blocks' materials come from
   // the rectilinear bodies only (solids own hexes by the inside test of FitBoundaries).
   PreparedSolids solids;
-  // Bubbles that refine the solids' thin parts (ThinPartBubbles); PlanRefinement adds them to
-  // the request's own.
+  // Bubbles that refine the solids' thin parts (ThinPartBubbles) and curved faces
+  // (CurvatureBubbles); PlanRefinement adds them to the request's own.
   std::vector<Bubble> solid_bubbles;
   std::vector<LostVolume> lost;  // empty when every body keeps its volume
   std::size_t merged_planes = 0;

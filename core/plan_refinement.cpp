@@ -435,7 +435,7 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
       side /= 3;
       ++level;
     }
-    if (b >= request_bubbles) {  // a thin part's bubble
+    if (b >= request_bubbles) {  // a thin part's or a curved face's bubble
       if (level <= options.max_level) {
         // The tree's size at that level, with room for the transition templates' longer
         // edges, so that transitions inside the bubble do not force splits that spread along

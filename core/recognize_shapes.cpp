@@ -60,6 +60,7 @@ Result<Recognition> RecognizeShapes(const Model& model, const RecognizeOptions& 
   Recognition rec;
   rec.solids = std::move(solids.value());
   rec.solid_bubbles = ThinPartBubbles(model, rec.solids, options.thin_parts);
+  for (const Bubble& b : CurvatureBubbles(model, rec.solids, options.curvature)) rec.solid_bubbles.push_back(b);
   std::array<std::vector<double>, 3> exact_planes;
   for (int a = 0; a < 3; ++a) {
     std::vector<double> c = {dom.min[a], dom.max[a]};

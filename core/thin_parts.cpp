@@ -9,18 +9,9 @@
 #include <set>
 
 #include "core/bubbles.h"
+#include "core/triangle_samples.h"
 
 namespace hexmesh {
-namespace {
-
-double LocalSize(const Model& model, const std::vector<Bubble>& bubbles, const Eigen::Vector3d& p) {
-  double h = model.density.base_size;
-  for (const Bubble& b : bubbles)
-    if ((p - b.center).norm() <= b.radius) h = std::min(h, b.size);
-  return h;
-}
-
-}  // namespace
 
 std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& solids, const ThinPartOptions& options) {
   std::vector<Bubble> out;
@@ -54,31 +45,12 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
         if (index.Closest(p - t * n).normal.dot(n) > -0.5) return probe;
         return t;
       };
-      // Interior sample points of the triangle about `spacing` apart: steps along its longest
-      // edge and across it towards the opposite vertex (a sliver gets one row).
-      Eigen::Vector3d e0 = a, e1 = b, apex = c;
-      if ((c - b).norm() == longest) e0 = b, e1 = c, apex = a;
-      else if ((a - c).norm() == longest) e0 = c, e1 = a, apex = b;
-      const double height = len / longest;
-      auto for_samples = [&](double spacing, auto&& f) {
-        const int ns = std::clamp(static_cast<int>(std::ceil(longest / spacing)), 1, 4000);
-        const int nt = std::clamp(static_cast<int>(std::ceil(height / spacing)), 1, 4000);
-        for (int j = 0; j < nt; ++j) {
-          const double t = (j + 0.5) / nt;  // towards the apex
-          for (int i = 0; i < ns; ++i) {
-            const double u = (i + 0.5) / ns;
-            const Eigen::Vector3d base = e0 + u * (e1 - e0);
-            const Eigen::Vector3d p = base + t * (apex - base);
-            // Keep points strictly inside: t < 1 always, and base lies on the edge.
-            f(p);
-          }
-        }
-      };
+      auto for_samples = [&](double spacing, auto&& f) { detail::ForTriangleSamples(a, b, c, spacing, f); };
       // A coarse pass at half the local size finds whether and how thin the solid is here.
-      const double h0 = LocalSize(model, density, (a + b + c) / 3.0);
+      const double h0 = RequestedSizeAt(model, density, (a + b + c) / 3.0);
       double thinnest = std::numeric_limits<double>::infinity();
       for_samples(0.5 * h0, [&](const Eigen::Vector3d& p) {
-        const double h = LocalSize(model, density, p);
+        const double h = RequestedSizeAt(model, density, p);
         const double t = thickness_at(p, h);
         if (h > t / cells) thinnest = std::min(thinnest, t);
       });
@@ -86,7 +58,7 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
       // The fine pass: samples one target cell apart, a bubble at each thin one.
       const double spacing = std::max(thinnest / cells, longest / 4000);
       for_samples(spacing, [&](const Eigen::Vector3d& p) {
-        const double h = LocalSize(model, density, p);
+        const double h = RequestedSizeAt(model, density, p);
         const double t = thickness_at(p, h);
         const double size = t / cells;
         if (h <= size) return;
@@ -103,13 +75,7 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
       });
     }
   }
-  if (out.size() > options.max_bubbles) {
-    const std::size_t step = (out.size() + options.max_bubbles - 1) / options.max_bubbles;
-    std::vector<Bubble> thinned;
-    for (std::size_t i = 0; i < out.size(); i += step) thinned.push_back(out[i]);
-    out = std::move(thinned);
-  }
-  return out;
+  return EveryKthBubble(std::move(out), options.max_bubbles);
 }
 
 }  // namespace hexmesh

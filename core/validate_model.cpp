@@ -200,6 +200,9 @@ Status ValidateModel(const Model& model) {
     return InvalidArgument("density.vertexBubbles.radius must be a finite number >= 0 (got " + Num(vb.radius) + ")");
   if (vb.radius > 0)
     if (auto s = CheckPositive("density.vertexBubbles.size", vb.size); !s) return s;
+  if (!(d.curvature_size >= 0 && d.curvature_size <= 1))
+    return InvalidArgument("density.curvatureSize must be a number in [0, 1] (a fraction of the radius of curvature; got " +
+                           Num(d.curvature_size) + ")");
   const Box& dom = model.domain.box;
   for (std::size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& b = model.bodies[i];

@@ -221,6 +221,7 @@ TEST(ParseMeshRequestJson, EcoreExampleParses) {
   EXPECT_EQ(model->density.vertex_bubbles.radius, 6.0);
   EXPECT_EQ(model->density.vertex_bubbles.size, 1.0);
   EXPECT_EQ(model->density.max_elements, 20000000u);
+  EXPECT_EQ(model->density.curvature_size, 0.0);  // absent: off
 }
 
 TEST(ParseMeshRequestJson, ExampleFilesParseAndConvert) {
@@ -249,6 +250,16 @@ TEST(ParseMeshRequestJson, SixtyFourBitIntegersAsNumberOrString) {
     ASSERT_TRUE(request.ok()) << value << ": " << request.error().message;
     EXPECT_EQ(request->density().max_elements(), 20000000u) << value;
   }
+}
+
+TEST(ParseMeshRequestJson, CurvatureSizeReachesTheModel) {
+  Converted c = Convert(Ecore("\"maxElements\": 20000000", "\"maxElements\": 20000000, \"curvatureSize\": 0.15"));
+  EXPECT_EQ(c.model.density.curvature_size, 0.15);
+  EXPECT_TRUE(ValidateModel(c.model).ok());
+  c = Convert(Ecore("\"maxElements\": 20000000", "\"maxElements\": 20000000, \"curvatureSize\": 2"));
+  const Status s = ValidateModel(c.model);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("density.curvatureSize"), std::string::npos) << s.error().message;
 }
 
 TEST(ParseMeshRequestJson, SnakeCaseNamesAccepted) {

@@ -1,10 +1,15 @@
 // Closed triangle surfaces and prisms the core tests build their solids from.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <utility>
+#include <vector>
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/model.h"
 #include "core/triangle_surface.h"
@@ -46,6 +51,44 @@ inline Prism Racetrack(double x0, double x1, double y0, double y1, double rad, d
                {x1 - rad, y1}, {x0 + rad, y1}, {x0, y1 - rad}, {x0, y0 + rad}};
   p.bulge = {0, b, 0, b, 0, b, 0, b};
   return p;
+}
+
+// A sphere-like closed surface: an icosahedron subdivided `levels` times, vertices on the
+// sphere (centre, radius). Outward unless `inward`.
+inline SurfaceSolid Icosphere(const Eigen::Vector3d& centre, double radius, int levels, bool inward) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                       {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                                       {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (auto& p : v) p.normalize();
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto middle = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      return mid[key] = static_cast<int>(v.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> g;
+    for (const auto& tri : f) {
+      const int a = middle(tri[0], tri[1]), b = middle(tri[1], tri[2]), c = middle(tri[2], tri[0]);
+      g.push_back({tri[0], a, c});
+      g.push_back({tri[1], b, a});
+      g.push_back({tri[2], c, b});
+      g.push_back({a, b, c});
+    }
+    f = std::move(g);
+  }
+  SurfaceSolid s;
+  s.source = "inline icosphere";
+  for (const auto& p : v) s.surface.add_vertex(centre + radius * p);
+  for (const auto& tri : f)
+    if (inward) s.surface.add_triangle(tri[0], tri[2], tri[1]);
+    else s.surface.add_triangle(tri[0], tri[1], tri[2]);
+  return s;
 }
 
 }  // namespace hexmesh::testing
