@@ -41,6 +41,12 @@ CASES = [
 ]
 
 
+# Cylinders along z (the 2.5D method): radii 3-10, five offsets of the base from the lattice,
+# length 15, in a 40^3 box of base size 4 with a bubble of size 1.5 (`--along-z`).
+ALONG_Z = [(20, (0, 0, 0), 16, 1.5, (ox, oy, -7.5), (0, 0, 15), r)
+           for r in (3, 4, 5, 6, 7, 8, 10) for ox, oy in ((0, 0), (0.3, 0.2), (0.5, 0.5), (0.7, 0.1), (1.1, 0.9))]
+
+
 def random_cases(n, seed):
     """n cylinders in the 80^3 box: a random direction, radius 6-13, length 25-50, centred
     within 8 of the origin (so inside the bubble of radius 36), rounded to 0.01."""
@@ -90,6 +96,8 @@ def main():
     ap.add_argument("--random", type=int, metavar="N",
                     help="N random cylinders instead (axis, radius 6-13, length 25-50, centre within 8 of the origin)")
     ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
+    ap.add_argument("--along-z", action="store_true",
+                    help="the 35 cylinders along z instead (radii 3-10, five offsets; the 2.5D method)")
     ap.add_argument("--curvature", type=float, default=0.0,
                     help="density.curvatureSize of the requests (default 0: the bubbles alone)")
     ap.add_argument("--rims", action="store_true",
@@ -97,6 +105,8 @@ def main():
                          "node on it (tests/fitting/fit_test.py's rim_gaps, meshio)")
     a = ap.parse_args()
     cases = CASES if a.random is None else random_cases(a.random, a.seed)
+    if a.along_z:
+        cases = ALONG_Z
     total, worst = 0, 1.0
     with tempfile.TemporaryDirectory() as tmp:
         for i, case in enumerate(cases):

@@ -246,12 +246,15 @@ int LocalFaceOf(const std::vector<std::uint32_t>& conn, std::uint32_t h, const F
   return -1;
 }
 
-// True when a solid goes to the 3D method (neither rectilinear nor an extrusion).
+}  // namespace
+
 bool UsesGeneralMethod(const PreparedSolids& solids) {
   for (const auto& s : solids.by_body)
     if (s && !AllFacesOnExactPlanes(*s) && !DetectExtrusion(*s->index, 0.5)) return true;
   return false;
 }
+
+namespace {
 
 class Fitter {
  public:
@@ -298,6 +301,10 @@ class Fitter {
       Project3D(inc, faces);
       if (options_.padding == PaddingLayers::kBothSides) PadMaterials(inc, faces);
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
+    } else if (options_.untangling == Untangling::kPoorHexes &&
+               options_.extruded_untangling == ExtrudedUntangling::kOn) {
+      UntangleRounds(general);  // the 2.5D method's hexes: nodes inside a material move
+      fig_.extruded_untangled = true;
     }
     if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
     ctx_.report("fit", 0.8, "rebuilding boundary quads");
@@ -1648,8 +1655,9 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
       return InvalidArgument("fit retry untangling threshold must be in (0, 1] (got " + std::to_string(a.untangle_below) + ")");
   if (!(options.untangle_below > 0 && options.untangle_below <= 1))
     return InvalidArgument("fit untangling threshold must be in (0, 1] (got " + std::to_string(options.untangle_below) + ")");
-  // Retries only where the 3D method runs (untangling is its step) and the first attempt
-  // leaves inverted hexes; the input mesh is kept for them.
+  // Retries only where the 3D method runs (its attempts differ in more than the untangling
+  // threshold) and the first attempt leaves its worst hex below retry_below; the input mesh
+  // is kept for them.
   const bool may_retry = options.untangling == Untangling::kPoorHexes && !options.retries.empty() &&
                          UsesGeneralMethod(solids);
   std::optional<HexMesh> input;

@@ -81,6 +81,15 @@ enum class FeatureNodes {
   kReleaseWherePoor,
 };
 
+// Whether the 2.5D method's fitted hexes are untangled as well (nodes inside a material move;
+// the fitted wall nodes stay).
+enum class ExtrudedUntangling {
+  kOff,  // left to ImproveQuality, which makes them valid in most cases (default; TEAM 7: 619
+         // inverted after fitting, none after; untangled first, ImproveQuality stops at -0.002)
+  kOn,   // GenerateMesh fits again with this when ImproveQuality leaves hexes inverted
+         // (axis-aligned thin cylinders: 8 of 35 left inverted without, 3 with; README)
+};
+
 // One attempt of the 3D method (see FitOptions::retries).
 struct FitAttempt {
   double untangle_below = 0.5;  // FitOptions::untangle_below
@@ -106,6 +115,7 @@ struct FitOptions {
   UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
   FeatureNodes feature_nodes = FeatureNodes::kStayOnFeatures;
+  ExtrudedUntangling extruded_untangling = ExtrudedUntangling::kOff;
   // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
   // [-1, 1], default 0.3, the bar), the fit is made again from the input mesh with
   // each of `retries` in turn until one reaches it; the attempt with the fewest inverted
@@ -171,6 +181,9 @@ struct FitFigures {
   // Nodes on sharp edges that the kept attempt let go (FeatureNodes::kReleaseWherePoor); 0 for
   // the other settings (kFree lets every one go: features_held is then false).
   std::uint64_t feature_nodes_released = 0;
+  // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
+  // second fit after ImproveQuality left hexes inverted).
+  bool extruded_untangled = false;
   std::vector<MaterialVolumeError> volumes;  // one per material with hexes, sorted by material
   double seconds = 0.0;
 };
@@ -178,6 +191,9 @@ struct FitFigures {
 // Fits `mesh` (as BuildMesh made it from `model`) to the model's solids. `solids` are the
 // prepared solids of the model (PrepareSolids), in body order. With no solids it only fills
 // `volumes` (rectilinear bodies are exact) and leaves the mesh bit-identical.
+// True when a solid goes to the 3D method (neither rectilinear nor an extrusion along an axis).
+bool UsesGeneralMethod(const PreparedSolids& solids);
+
 // Errors: kInvalidArgument for bad options, kCancelled when ctx's flag is raised.
 Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
                                  const FitOptions& options, const RunContext& ctx);

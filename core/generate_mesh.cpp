@@ -98,6 +98,31 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   }
   auto improved = ImproveQuality(mesh.value(), options.improve, ctx);
   if (!improved) return improved.error();
+  if (options.extruded_refit == ExtrudedRefit::kWhenInverted && fitted->solids > 0 && improved->min_sj_after <= 0 &&
+      options.fit.untangling == Untangling::kPoorHexes && options.fit.extruded_untangling == ExtrudedUntangling::kOff &&
+      !UsesGeneralMethod(recognition.solids)) {
+    // ImproveQuality left hexes inverted where only the 2.5D method fitted: once more from
+    // the built mesh (built again: deterministic, and cheaper than keeping a copy in every
+    // run) with the 2.5D hexes untangled first; the better minimum is kept.
+    auto built = BuildMesh(model, planned.value(), ctx);
+    if (!built) return built.error();
+    FitOptions again = options.fit;
+    again.extruded_untangling = ExtrudedUntangling::kOn;
+    auto refitted = FitBoundaries(*built, model, recognition.solids, again, ctx);
+    if (!refitted) return refitted.error();
+    auto reimproved = ImproveQuality(*built, options.improve, ctx);
+    if (!reimproved) return reimproved.error();
+    refitted->attempts += fitted->attempts;
+    refitted->seconds += fitted->seconds;
+    if (reimproved->min_sj_after > improved->min_sj_after) {
+      mesh.value() = std::move(built.value());
+      fitted = std::move(refitted);
+      improved = std::move(reimproved);
+    } else {
+      fitted->attempts = refitted->attempts;
+      fitted->seconds = refitted->seconds;
+    }
+  }
   clock.Lap("improve");
   ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved->min_sj_before) + " -> " +
                                 Fixed(improved->min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +

@@ -128,6 +128,14 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& plan, con
 // An error it returns ends GenerateMesh with that error (once quality is done).
 using MeshBuiltHook = std::function<Status(const HexMesh& mesh)>;
 
+// What GenerateMesh does when ImproveQuality leaves hexes inverted and only the 2.5D method
+// fitted (no solid of the 3D method, which untangles and retries on its own).
+enum class ExtrudedRefit {
+  kOff,
+  kWhenInverted,  // fit and improve again from the built mesh with the 2.5D hexes untangled
+                  // (FitOptions::extruded_untangling kOn); the better minimum is kept (default)
+};
+
 struct GenerateOptions {
   RecognizeOptions recognize;
   RefineOptions refine;
@@ -135,6 +143,7 @@ struct GenerateOptions {
   std::uint64_t max_elements_cap = 0;      // a caller-wide cap (server); 0 = none
   FitOptions fit;                          // boundary fitting of those bodies after BuildMesh
   ImproveOptions improve;                  // the quality-improvement stage after fitting
+  ExtrudedRefit extruded_refit = ExtrudedRefit::kWhenInverted;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures

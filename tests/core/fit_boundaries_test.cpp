@@ -629,6 +629,42 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   EXPECT_LE(FarthestInterfaceNode(released->mesh, c), 0.01);
 }
 
+// An axis-aligned cylinder (the 2.5D method) whose fitted hexes ImproveQuality alone leaves
+// inverted (radius 8, base off the lattice by (0.7, 0.1)): GenerateMesh fits it again with
+// the 2.5D hexes untangled first and keeps the better mesh, here one without an inverted hex
+// that meets the bars (counted here, apart from the report).
+TEST(FitBoundaries, AnExtrudedSolidLeftInvertedIsFittedAgainWithUntangling) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+  const Cylinder c = MakeCylinder({0.7, 0.1, -7.5}, {0, 0, 15}, 8);
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions no_refit;
+  no_refit.extruded_refit = ExtrudedRefit::kOff;
+  const auto once = GenerateMesh(m, no_refit, {});
+  const auto refit = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(once.ok()) << once.error().message;
+  ASSERT_TRUE(refit.ok()) << refit.error().message;
+  double worst_once = 1.0, worst = 1.0;
+  EXPECT_GT(Inverted(once->mesh, &worst_once), 0u);  // the case needs it
+  EXPECT_FALSE(once->fit.extruded_untangled);
+  EXPECT_EQ(once->fit.attempts, 1u);
+  EXPECT_EQ(Inverted(refit->mesh, &worst), 0u) << "worst " << worst;
+  EXPECT_GE(worst, 0.3);
+  EXPECT_TRUE(refit->fit.extruded_untangled);
+  EXPECT_EQ(refit->fit.attempts, 2u);
+  EXPECT_EQ(testing::CheckConformity(refit->mesh, m.domain.box), "");
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(refit->mesh).at(2), exact, 0.005 * exact);
+  EXPECT_LE(FarthestInterfaceNode(refit->mesh, c), 0.01);
+  // A mesh that ImproveQuality leaves valid is not fitted again.
+  const Model fine = CylinderInBubble(MakeCylinder({-5, -10, -20}, {0, 0, 40}, 9));
+  const auto plain = GenerateMesh(fine, {}, {});
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  ASSERT_GT(plain->quality.scaled_jacobian.min, 0.0);
+  EXPECT_FALSE(plain->fit.extruded_untangled);
+  EXPECT_EQ(plain->fit.attempts, 1u);
+}
+
 TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
   Model m = Domain(-16, 16, 4);
   Cylinder c;
