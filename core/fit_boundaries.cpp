@@ -1664,13 +1664,31 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   if (may_retry) input = mesh;
   Result<FitFigures> best = Fitter(mesh, model, solids, options, ctx).Run();
   auto good = [&](const FitFigures& f) { return f.inverted_after_fit == 0 && f.min_sj_after_fit >= options.retry_below; };
-  if (!best || good(*best) || !may_retry) {
+  // Done when the best attempt meets the bar with every edge node on its edge, or meets it
+  // with some let go and the next attempt would not hold them (none left, or kFree). (An
+  // attempt that lets nodes go where poor hexes stay includes the attempt that holds them:
+  // its first untangling is that one, so there is no holding attempt to make apart.)
+  auto done = [&](const FitFigures& f, std::size_t next) {
+    return good(f) && (f.feature_nodes_released == 0 || next >= options.retries.size() ||
+                       options.retries[next].feature_nodes == FeatureNodes::kFree);
+  };
+  // Fewer inverted hexes, then meeting the bar, then fewer edge nodes off their edges (when
+  // both meet it), then the higher minimum.
+  auto better = [&](const FitFigures& r, const FitFigures& b) {
+    if (r.inverted_after_fit != b.inverted_after_fit) return r.inverted_after_fit < b.inverted_after_fit;
+    if (good(r) != good(b)) return good(r);
+    if (good(r) && r.feature_nodes_released != b.feature_nodes_released)
+      return r.feature_nodes_released < b.feature_nodes_released;
+    return r.min_sj_after_fit > b.min_sj_after_fit;
+  };
+  if (!best || !may_retry || done(*best, 0)) {
     if (best) best->attempts = 1;
     return best;
   }
   std::uint64_t attempts = 1;
   double seconds = best->seconds;
-  for (const FitAttempt& a : options.retries) {
+  for (std::size_t i = 0; i < options.retries.size(); ++i) {
+    const FitAttempt& a = options.retries[i];
     FitOptions again = options;
     again.untangle_below = a.untangle_below;
     again.unpinch = a.unpinch;
@@ -1681,13 +1699,11 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
     ++attempts;
     if (!r) return r;
     seconds += r->seconds;
-    const bool better = r->inverted_after_fit < best->inverted_after_fit ||
-                        (r->inverted_after_fit == best->inverted_after_fit && r->min_sj_after_fit > best->min_sj_after_fit);
-    if (better) {
+    if (better(*r, *best)) {
       best = std::move(r);
       mesh = std::move(trial);
     }
-    if (good(*best)) break;
+    if (done(*best, i + 1)) break;
   }
   best->attempts = attempts;
   best->seconds = seconds;

@@ -20,11 +20,12 @@
 //      its connected interface (copies set off along the true surface normal); then the
 //      hexes left below scaled Jacobian 0.5 are untangled and improved (nodes inside a
 //      material move, surface nodes slide along the surface, nodes on sharp edges along
-//      the edge). An attempt whose worst hex stays below FitOptions::retry_below is made
-//      again from the input mesh with the settings of FitOptions::retries (the later ones
-//      let the edge nodes of the poorest hexes leave the edges, the last ones all edge
-//      nodes; each goes back onto its edge afterwards where its hexes allow), and the best
-//      attempt is kept;
+//      the edge; where hexes stay below FitOptions::retry_below, the edge nodes of those
+//      hexes are let go and untangled again, and go back onto their edge afterwards where
+//      their hexes allow). An attempt whose worst hex stays below retry_below, or that let
+//      edge nodes go, is made again from the input mesh with the settings of
+//      FitOptions::retries (the last ones let every edge node go), and the best attempt is
+//      kept;
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
 // again for each earlier sheet through the same node). Rectilinear bodies are untouched:
@@ -73,11 +74,12 @@ enum class PaddingNormals {
 
 // What the 3D method's untangling may do with the nodes feature snapping put on sharp edges.
 enum class FeatureNodes {
-  kStayOnFeatures,  // slide along their edge; corners stay (default: the edges are kept)
+  kStayOnFeatures,  // slide along their edge; corners stay (the edges are kept)
   kFree,            // slide along the surface like the others (may leave the edge)
   // held as kStayOnFeatures; then the nodes of the hexes still below FitOptions::retry_below
   // are let go (kFree for them alone) and untangled again, up to three times: the edge is
-  // rounded only where holding it leaves poor hexes (FitFigures::feature_nodes_released)
+  // rounded only where holding it leaves poor hexes (FitFigures::feature_nodes_released);
+  // the default
   kReleaseWherePoor,
 };
 
@@ -114,23 +116,20 @@ struct FitOptions {
   double untangle_below = 0.5;
   UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
-  FeatureNodes feature_nodes = FeatureNodes::kStayOnFeatures;
+  FeatureNodes feature_nodes = FeatureNodes::kReleaseWherePoor;
   ExtrudedUntangling extruded_untangling = ExtrudedUntangling::kOff;
   // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
-  // [-1, 1], default 0.3, the bar), the fit is made again from the input mesh with
-  // each of `retries` in turn until one reaches it; the attempt with the fewest inverted
-  // hexes, then the highest minimum, is kept. Which settings reach it is chaotic in the node
-  // positions (a rounding difference can decide), so further attempts catch most of the
-  // cases the first leaves; they cost time only in those cases. The first retries keep the
-  // nodes on sharp edges, the later ones let them leave the edges (validity before crisp
-  // edges). Thresholds in (0, 1]; empty: one attempt.
+  // [-1, 1], default 0.3, the bar), or reaches it only with nodes let go off sharp
+  // edges, the fit is made again from the input mesh with each of `retries` in turn: until one
+  // reaches it with every edge node held, or, once only kFree attempts are left, until one
+  // reaches it at all. Kept: the fewest inverted hexes, then reaching the bar, then the fewest
+  // edge nodes off their edges, then the highest minimum. Which settings reach it is chaotic
+  // in the node positions (a rounding difference can decide), so further attempts catch most
+  // of the cases the first leaves; they cost time only in those cases. The first retries let
+  // edge nodes go only where hexes stay poor, the later ones let them all leave the edges
+  // (validity before crisp edges). Thresholds in (0, 1]; empty: one attempt.
   double retry_below = 0.3;
   std::vector<FitAttempt> retries = {
-      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
-      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
-      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kStayOnFeatures},
-      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kStayOnFeatures},
-      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
       {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
       {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
       {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
