@@ -312,8 +312,7 @@ class Fitter {
     Incidence inc(mesh_.hexes, mesh_.node_count());
     RebuildQuads(inc);
     Measure(inc);
-    fig_.features_held = general.empty() || options_.untangling == Untangling::kOff ||
-                         fig_.feature_nodes_released == 0;
+    fig_.features_held = fig_.feature_nodes_released == 0;  // set by ReturnToEdges alone
     fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ctx_.report("fit", 1.0, "done");
     return fig_;
@@ -935,12 +934,13 @@ class Fitter {
     return sum.normalized();
   }
 
-  // The point of the feature edges between patches pa and pb closest to p (p when none).
-  Eigen::Vector3d ClosestOnFeature(int solid, int pa, int pb, const Eigen::Vector3d& p) {
+  // The point of the feature edges between patches pa and pb closest to p (none when they
+  // share no sharp edge; the first of equally near ones).
+  std::optional<Eigen::Vector3d> NearestOnFeature(int solid, int pa, int pb, const Eigen::Vector3d& p) {
     const SurfaceFeatures& f = FeaturesOf(solid);
     const TriangleSurface& s = SolidOf(solid)->index->surface();
     double best = std::numeric_limits<double>::infinity();
-    Eigen::Vector3d q = p;
+    std::optional<Eigen::Vector3d> q;
     for (const auto& e : f.sharp) {
       if (!((e.pa == pa && e.pb == pb) || (e.pa == pb && e.pb == pa))) continue;
       const Eigen::Vector3d a = s.vertex(e.a), b = s.vertex(e.b), d = b - a;
@@ -949,6 +949,11 @@ class Fitter {
       if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
     }
     return q;
+  }
+
+  // The same, p when none.
+  Eigen::Vector3d ClosestOnFeature(int solid, int pa, int pb, const Eigen::Vector3d& p) {
+    return NearestOnFeature(solid, pa, pb, p).value_or(p);
   }
 
   // The point of patch `patch` of the solid's surface closest to p.
@@ -1008,24 +1013,19 @@ class Fitter {
       } else {
         // Feature edges between the node's patches; with three or more, their shared vertices.
         double best = std::numeric_limits<double>::infinity();
-        std::unordered_map<std::uint32_t, int> pairs_at;  // vertex -> distinct patch pairs there
-        for (const auto& e : f.sharp) {
-          if (!std::binary_search(ps.begin(), ps.end(), e.pa) || !std::binary_search(ps.begin(), ps.end(), e.pb)) continue;
-          if (ps.size() == 2) {
-            const Eigen::Vector3d a = s.vertex(e.a), b = s.vertex(e.b), d = b - a;
-            const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
-            const Eigen::Vector3d x = a + t * d;
-            if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
-          } else {
-            for (std::uint32_t w : {e.a, e.b}) ++pairs_at[w];
-          }
-        }
-        if (ps.size() > 2)
+        if (ps.size() == 2) {
+          if (const std::optional<Eigen::Vector3d> x = NearestOnFeature(solid, ps[0], ps[1], p)) best = 0, q = *x;
+        } else {
+          std::unordered_map<std::uint32_t, int> pairs_at;  // vertex -> distinct patch pairs there
+          for (const auto& e : f.sharp)
+            if (std::binary_search(ps.begin(), ps.end(), e.pa) && std::binary_search(ps.begin(), ps.end(), e.pb))
+              for (std::uint32_t w : {e.a, e.b}) ++pairs_at[w];
           for (const auto& [w, count] : pairs_at) {
             if (count < 3) continue;  // a corner has feature edges of three patch pairs or more
             const Eigen::Vector3d x = s.vertex(w);
             if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
           }
+        }
         if (!std::isfinite(best)) {
           q = ClosestOnPatch(solid, ps[0], p);
           on_patches_[v] = {ps[0]};
@@ -1219,7 +1219,8 @@ class Fitter {
   // (bench/tilted_cylinders.py; bench/results/2026-12-15-tilted-cylinders.txt) 0.2 leaves as
   // many inverted hexes as 0.5 and minima near 0.25 instead of 0.5 where none is inverted;
   // higher thresholds cost two to ten times the time and move rim nodes off the rims.
-  // Untangling; with FeatureNodes::kReleaseWherePoor, the nodes on sharp edges are held first
+  // (UntangleRounds.) Untangle3D: with FeatureNodes::kReleaseWherePoor, the nodes on sharp
+  // edges are held first
   // and only those of hexes still below retry_below are then let go (those of the hexes
   // around them when that lets none go), up to kReleaseStages times, each untangling again:
   // an edge is rounded only where holding it fails.
@@ -1235,11 +1236,8 @@ class Fitter {
     };
     for (int stage = 0; stage < kReleaseStages; ++stage) {
       std::vector<std::uint32_t> poor;
-      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h) {
-        bool touched = changed_hex_[h] != 0;
-        for (int c = 0; c < 8 && !touched; ++c) touched = moved_node_[mesh_.hexes[8 * h + c]] != 0;
-        if (touched && HexSJ(h) < options_.retry_below) poor.push_back(h);
-      }
+      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h)
+        if (Touched(h) && HexSJ(h) < options_.retry_below) poor.push_back(h);
       std::size_t let_go = 0;
       for (std::uint32_t h : poor)
         for (int c = 0; c < 8; ++c) let_go += release(mesh_.hexes[8 * h + c]);
@@ -1262,6 +1260,21 @@ class Fitter {
     return ScaledJacobian(c);
   }
 
+  // The worst scaled Jacobian of the hexes at node v.
+  double WorstAt(const Incidence& inc, std::uint32_t v) const {
+    double m = 1.0;
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) m = std::min(m, HexSJ(*it));
+    return m;
+  }
+
+  // Whether fitting changed hex h or moved one of its nodes.
+  bool Touched(std::uint32_t h) const {
+    if (changed_hex_[h]) return true;
+    for (int c = 0; c < 8; ++c)
+      if (moved_node_[mesh_.hexes[8 * h + c]]) return true;
+    return false;
+  }
+
   // After untangling that let nodes on sharp edges go (kReleaseWherePoor, kFree): each goes
   // back onto its edge (the closest point) where the hexes at it then stay at or above
   // retry_below (or no worse than they were), two passes in node order; the edge nodes left
@@ -1272,11 +1285,6 @@ class Fitter {
     for (const auto& [v, ps] : on_patches_)
       if (ps.size() == 2 && projected_.count(v)) edge_nodes.push_back(v);
     std::sort(edge_nodes.begin(), edge_nodes.end());
-    auto worst_at = [&](std::uint32_t v) {
-      double m = 1.0;
-      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) m = std::min(m, HexSJ(*it));
-      return m;
-    };
     auto off_edge = [&](std::uint32_t v, Eigen::Vector3d* onto) {
       const std::vector<int>& ps = on_patches_.at(v);
       const Eigen::Vector3d p = Pos(mesh_.xyz, v);
@@ -1288,9 +1296,9 @@ class Fitter {
         Eigen::Vector3d q;
         if (!off_edge(v, &q)) continue;
         const Eigen::Vector3d p = Pos(mesh_.xyz, v);
-        const double before = worst_at(v);
+        const double before = WorstAt(inc, v);
         for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
-        if (worst_at(v) >= std::min(options_.retry_below, before)) moved_node_[v] = 1;
+        if (WorstAt(inc, v) >= std::min(options_.retry_below, before)) moved_node_[v] = 1;
         else
           for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = p[a];
       }
@@ -1306,11 +1314,6 @@ class Fitter {
     const Incidence inc(mesh_.hexes, mesh_.node_count());
     std::vector<char> is_general(model_.bodies.size(), 0);
     for (int b : general) is_general[b] = 1;
-    auto hex_sj = [&](std::uint32_t h) {
-      std::array<Eigen::Vector3d, 8> c;
-      for (int k = 0; k < 8; ++k) c[k] = Pos(mesh_.xyz, mesh_.hexes[8 * h + k]);
-      return ScaledJacobian(c);
-    };
     // Untangling energy of the hexes at v: the squared shortfall of every corner's scaled
     // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it).
     auto energy_at = [&](std::uint32_t v) {
@@ -1334,11 +1337,6 @@ class Fitter {
         }
       }
       return e;
-    };
-    auto worst_at = [&](std::uint32_t v) {
-      double m = 1.0;
-      for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) m = std::min(m, hex_sj(*it));
-      return m;
     };
     enum class Freedom { kFixed, kFree, kOnSurface };
     std::unordered_map<std::uint32_t, Freedom> freedom;
@@ -1367,12 +1365,9 @@ class Fitter {
     };
     for (int round = 0; round < 2; ++round) {
       std::vector<std::uint32_t> work;
-      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h) {
-        bool touched = changed_hex_[h] != 0;
-        for (int c = 0; c < 8 && !touched; ++c) touched = moved_node_[mesh_.hexes[8 * h + c]] != 0;
-        if (touched && hex_sj(h) < kUntangleBelow)
+      for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h)
+        if (Touched(h) && HexSJ(h) < kUntangleBelow)
           for (int c = 0; c < 8; ++c) work.push_back(mesh_.hexes[8 * h + c]);
-      }
       std::sort(work.begin(), work.end());
       work.erase(std::unique(work.begin(), work.end()), work.end());
       if (work.empty()) return;
@@ -1392,7 +1387,7 @@ class Fitter {
           const double e0 = energy_at(v);
           if (e0 == 0.0) continue;  // every corner of its hexes reaches kUntangleBelow
           energy += e0;
-          const double worst0 = worst_at(v);
+          const double worst0 = WorstAt(inc, v);
           const Eigen::Vector3d start = Pos(mesh_.xyz, v);
           const double size = std::max(LocalSize(v), 1e-300);
           const SolidIndex* surface = fr->second == Freedom::kOnSurface ? SolidOf(projected_.at(v))->index.get() : nullptr;
@@ -1430,7 +1425,7 @@ class Fitter {
             for (int k = 0; k < 10; ++k, t *= 0.5) {
               const Eigen::Vector3d q = place(start - t * g);
               const double e1 = energy_at(v);
-              if (e1 < e0 - 1e-12 && worst_at(v) >= worst0) {
+              if (e1 < e0 - 1e-12 && WorstAt(inc, v) >= worst0) {
                 best_p = q;
                 drop += e0 - e1;
                 break;
@@ -1605,13 +1600,9 @@ class Fitter {
       if (size > 0) fig_.max_distance_relative = std::max(fig_.max_distance_relative, d / size);
     }
     double min_sj = 1.0;
-    for (std::size_t h = 0; h < mesh_.hex_count(); ++h) {
-      bool moved = changed_hex_[h] != 0;
-      for (int c = 0; c < 8 && !moved; ++c) moved = moved_node_[mesh_.hexes[8 * h + c]] != 0;
-      if (!moved) continue;
-      std::array<Eigen::Vector3d, 8> corners;
-      for (int c = 0; c < 8; ++c) corners[c] = Pos(mesh_.xyz, mesh_.hexes[8 * h + c]);
-      const double sj = ScaledJacobian(corners);
+    for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h) {
+      if (!Touched(h)) continue;
+      const double sj = HexSJ(h);
       min_sj = std::min(min_sj, sj);
       fig_.inverted_after_fit += sj <= 0.0;
     }

@@ -613,9 +613,8 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   const auto released = once(FeatureNodes::kReleaseWherePoor);
   const auto free_nodes = once(FeatureNodes::kFree);
   ASSERT_TRUE(held.ok() && released.ok() && free_nodes.ok());
-  double worst_held = 1.0, worst_released = 1.0, worst_free = 1.0;
+  double worst_held = 1.0, worst_released = 1.0;
   Inverted(held->mesh, &worst_held);
-  Inverted(free_nodes->mesh, &worst_free);
   EXPECT_LT(worst_held, 0.3);  // the case needs nodes let go
   EXPECT_TRUE(held->fit.features_held);
   EXPECT_EQ(held->fit.feature_nodes_released, 0u);
