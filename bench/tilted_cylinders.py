@@ -13,6 +13,12 @@ Jacobian, the iron's volume error and the largest interface-node distance (relat
 local size); with --rims also the largest arc of each rim without an interface node on it
 (held rims: about 2, one bubble size and a half). The last line sums the inverted hexes and
 gives the worst minimum. Exit status 0 when no case has an inverted hex, 1 otherwise, 2 on a failed run.
+
+    --random N --seed S   N random tilted cylinders instead
+    --along-z             35 cylinders along z (the 2.5D method), caps inside the bubble
+    --along-z --random N --seed S
+                          N cylinders along random coordinate axes in the 40^3 box, many with
+                          a cap outside the bubble (where the 27-tree grades)
 """
 import argparse
 import contextlib
@@ -66,6 +72,21 @@ def random_cases(n, seed):
     return out
 
 
+def random_axis_cases(n, seed):
+    """n cylinders along a random coordinate axis (either sense; the 2.5D method) in the 40^3
+    box of --along-z: radius 3-10, length 10-30, centre within 4 of the origin, rounded to 0.01."""
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        k, sense = rng.randrange(3), rng.choice((-1, 1))
+        length, r = rng.uniform(10, 30), rng.uniform(3, 10)
+        axis = tuple(sense * round(length, 2) if j == k else 0 for j in range(3))
+        centre = [rng.uniform(-4, 4) for _ in range(3)]
+        base = tuple(round(centre[j] - axis[j] / 2, 2) for j in range(3))
+        out.append((20, (0, 0, 0), 16, 1.5, base, axis, round(r, 2)))
+    return out
+
+
 def pt(p):
     return {"x": p[0], "y": p[1], "z": p[2]}
 
@@ -97,7 +118,8 @@ def main():
                     help="N random cylinders instead (axis, radius 6-13, length 25-50, centre within 8 of the origin)")
     ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
     ap.add_argument("--along-z", action="store_true",
-                    help="the 35 cylinders along z instead (radii 3-10, five offsets; the 2.5D method)")
+                    help="the 35 cylinders along z instead (radii 3-10, five offsets; the 2.5D method); "
+                         "with --random N: N cylinders along random coordinate axes (radius 3-10, length 10-30)")
     ap.add_argument("--curvature", type=float, default=0.0,
                     help="density.curvatureSize of the requests (default 0: the bubbles alone)")
     ap.add_argument("--rims", action="store_true",
@@ -106,7 +128,7 @@ def main():
     a = ap.parse_args()
     cases = CASES if a.random is None else random_cases(a.random, a.seed)
     if a.along_z:
-        cases = ALONG_Z
+        cases = ALONG_Z if a.random is None else random_axis_cases(a.random, a.seed)
     total, worst = 0, 1.0
     with tempfile.TemporaryDirectory() as tmp:
         for i, case in enumerate(cases):

@@ -116,6 +116,21 @@ bool FacePlane(const std::vector<double>& xyz, const FaceKey& q, int* axis, doub
   return false;
 }
 
+// Whether every corner lies on a corner of the hexes' bounding box: an axis-aligned box in
+// any of the numberings BuildMesh gives (templates rotate theirs; IsAxisAlignedBox wants the
+// canonical one).
+bool CornersOnTheirBounds(const std::array<Eigen::Vector3d, 8>& p) {
+  Eigen::Vector3d lo = p[0], hi = p[0];
+  for (const Eigen::Vector3d& q : p) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  for (const Eigen::Vector3d& q : p)
+    for (int k = 0; k < 3; ++k)
+      if (q[k] != lo[k] && q[k] != hi[k]) return false;
+  return true;
+}
+
 struct NodeConstraint {
   int count = 0;
   std::array<int, 3> axis{};
@@ -552,13 +567,16 @@ class Fitter {
       for (int k = 0; k < 3; ++k) inside = inside && ob.min[k] >= bounds.min[k] && ob.max[k] <= bounds.max[k];
       if (inside) reach += 1.0;
     }
+    const bool tapered = options_.sheet_past_caps == SheetPastCaps::kTapered;
     std::vector<char> source_in_k(hexes_before_, 0);
     detail::ParallelChunks(hexes_before_, [&](int, std::size_t begin, std::size_t end) {
       for (std::size_t h = begin; h < end; ++h) {
         double lo = std::numeric_limits<double>::infinity(), hi = -lo;
         Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        std::array<Eigen::Vector3d, 8> corners;
         for (int k = 0; k < 8; ++k) {
           const Eigen::Vector3d p = Pos(original_xyz_, original_conn_[8 * h + k]);
+          corners[k] = p;
           c += p;
           lo = std::min(lo, p[a]);
           hi = std::max(hi, p[a]);
@@ -566,6 +584,9 @@ class Fitter {
         c /= 8.0;
         const double ext = hi - lo;
         if (!(c[a] > e.low - reach * ext && c[a] < e.high + reach * ext)) continue;
+        // Past the caps, a transition template's hex stays out: its faces are slanted, and a
+        // sheet along them folds its padding (caps in a graded region of the 27-tree).
+        if (tapered && (c[a] < e.low || c[a] > e.high) && !CornersOnTheirBounds(corners)) continue;
         bool in_bounds = true;
         for (int k = 0; k < 3 && in_bounds; ++k)
           if (k != a) in_bounds = c[k] >= bounds.min[k] && c[k] <= bounds.max[k];
@@ -644,6 +665,12 @@ class Fitter {
     });
     for (std::size_t i = 0; i < wall_nodes.size(); ++i) {
       const std::uint32_t v = wall_nodes[i];
+      // Past the caps the move tapers off: the full way on the cap planes (their rims stay
+      // round), none from one local size beyond them on (a node moved the full way there
+      // makes a fin of the hex that has three corners on the walls' extension).
+      const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+      const double beyond = std::max(e.low - p[a], p[a] - e.high);
+      if (tapered && beyond > 0) target[i] = p + std::max(0.0, 1.0 - beyond / LocalSize(v)) * (target[i] - p);
       MoveNode(v, target[i]);
       fig_.feature_nodes += feature[i];
       if (target[i][a] >= e.low && target[i][a] <= e.high) projected_[v] = body;

@@ -11,7 +11,9 @@
 //      planes of rectilinear interfaces and domain sides they lie on; nodes on a straight
 //      wall stay), and the sheet gets a padding layer on each side. The sheet runs on past the
 //      caps, so the cap planes keep a ring of quads along their rims (the rim, a feature edge,
-//      is kept) and no hex has two faces on the walls;
+//      is kept) and no hex has two faces on the walls; past the caps it takes only hexes that
+//      are axis-aligned boxes as built, and its wall nodes there move less the farther they
+//      are from the cap (FitOptions::sheet_past_caps);
 //   3. other solids: first their labels are made manifold (where a solid's hexes meet only
 //      across an edge or a node, the smallest group there changes sides); the interface
 //      nodes move to the closest surface point (kept on the rim of a planar axis face, or the
@@ -92,6 +94,20 @@ enum class ExtrudedUntangling {
          // (axis-aligned thin cylinders: 8 of 35 left inverted without, 3 with; README)
 };
 
+// The 2.5D method's sheet beyond an extruded solid's caps (it runs on 1.5 layers past them).
+enum class SheetPastCaps {
+  // Only hexes that are axis-aligned boxes as built join it there (a transition template's
+  // hexes have slanted faces, along which the padding folds: caps in a graded region of the
+  // 27-tree), and its wall nodes move onto the walls' extension the full way on the cap
+  // planes, tapering linearly to not at all one local size beyond them (moved the full way,
+  // a hex with three corners on the extension becomes a flat fin). The default.
+  kTapered,
+  // Every hex within reach, wall nodes moved the full way (the method before 2026-12-20:
+  // bench/tilted_cylinders.py --along-z, 35 cylinders: 3 left with inverted hexes, none with
+  // kTapered; --along-z --random 40, seeds 1 and 2: 13 of 80, none with kTapered).
+  kAllProjected,
+};
+
 // One attempt of the 3D method (see FitOptions::retries).
 struct FitAttempt {
   double untangle_below = 0.5;  // FitOptions::untangle_below
@@ -118,6 +134,7 @@ struct FitOptions {
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
   FeatureNodes feature_nodes = FeatureNodes::kReleaseWherePoor;
   ExtrudedUntangling extruded_untangling = ExtrudedUntangling::kOff;
+  SheetPastCaps sheet_past_caps = SheetPastCaps::kTapered;
   // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
   // [-1, 1], default 0.3, the bar), or reaches it only with nodes let go off sharp
   // edges, the fit is made again from the input mesh with each of `retries` in turn: until one

@@ -632,15 +632,18 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
 // inverted (radius 8, base off the lattice by (0.7, 0.1)): GenerateMesh fits it again with
 // the 2.5D hexes untangled first and keeps the better mesh, here one without an inverted hex
 // that meets the bars (counted here, apart from the report).
+// (With the sheet's old way past the caps, SheetPastCaps::kAllProjected, which leaves this
+// case inverted: the default leaves none there.)
 TEST(FitBoundaries, AnExtrudedSolidLeftInvertedIsFittedAgainWithUntangling) {
   Model m = Domain(-20, 20, 4);
   m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
   const Cylinder c = MakeCylinder({0.7, 0.1, -7.5}, {0, 0, 15}, 8);
   m.bodies.push_back({"iron", 2, c});
-  GenerateOptions no_refit;
+  GenerateOptions no_refit, with_refit;
+  no_refit.fit.sheet_past_caps = with_refit.fit.sheet_past_caps = SheetPastCaps::kAllProjected;
   no_refit.extruded_refit = ExtrudedRefit::kOff;
   const auto once = GenerateMesh(m, no_refit, {});
-  const auto refit = GenerateMesh(m, {}, {});
+  const auto refit = GenerateMesh(m, with_refit, {});
   ASSERT_TRUE(once.ok()) << once.error().message;
   ASSERT_TRUE(refit.ok()) << refit.error().message;
   double worst_once = 1.0, worst = 1.0;
@@ -662,6 +665,44 @@ TEST(FitBoundaries, AnExtrudedSolidLeftInvertedIsFittedAgainWithUntangling) {
   ASSERT_GT(plain->quality.scaled_jacobian.min, 0.0);
   EXPECT_FALSE(plain->fit.extruded_untangled);
   EXPECT_EQ(plain->fit.attempts, 1u);
+}
+
+// Cylinders along an axis (the 2.5D method) whose sheet past a cap ran through the 27-tree's
+// transition templates (a cap outside the bubble, in the graded region) or made fins of the
+// hexes with three corners on the walls' extension: the old way leaves hexes inverted, the
+// default (SheetPastCaps::kTapered) none, and the meshes meet the bars.
+TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
+  struct Case {
+    Cylinder c;
+    bool volume_bar;  // r 3 at bubble size 1.5 is too coarse for the 0.5 % (without curvatureSize)
+  };
+  const std::vector<Case> cases = {
+      {MakeCylinder({-3.52, 16.43, 2.08}, {0, -26.49, 0}, 9.61), true},   // cap at y 16.43, graded
+      {MakeCylinder({-1.63, -16.47, -0.09}, {0, 28.64, 0}, 8.85), true},  // cap at y -16.47, graded
+      {MakeCylinder({1.1, 0.9, -7.5}, {0, 0, 15}, 3), false},             // fins past both caps
+  };
+  for (const Case& k : cases) {
+    Model m = Domain(-20, 20, 4);
+    m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+    m.bodies.push_back({"iron", 2, k.c});
+    GenerateOptions old_way;
+    old_way.fit.sheet_past_caps = SheetPastCaps::kAllProjected;
+    const auto before = GenerateMesh(m, old_way, {});
+    const auto after = GenerateMesh(m, {}, {});
+    ASSERT_TRUE(before.ok()) << before.error().message;
+    ASSERT_TRUE(after.ok()) << after.error().message;
+    double worst_before = 1.0, worst = 1.0;
+    EXPECT_GT(Inverted(before->mesh, &worst_before), 0u) << k.c.base.transpose();  // the case needs it
+    EXPECT_EQ(Inverted(after->mesh, &worst), 0u) << k.c.base.transpose() << ": worst " << worst;
+    EXPECT_GE(worst, 0.3) << k.c.base.transpose();
+    EXPECT_EQ(after->fit.attempts, 1u) << k.c.base.transpose();  // no second fit needed
+    EXPECT_EQ(testing::CheckConformity(after->mesh, m.domain.box), "");
+    const double exact = kPi * k.c.radius * k.c.radius * k.c.axis.norm();
+    if (k.volume_bar) {
+      EXPECT_NEAR(testing::MeshMaterialVolumes(after->mesh).at(2), exact, 0.005 * exact) << k.c.base.transpose();
+    }
+    EXPECT_LE(FarthestInterfaceNode(after->mesh, k.c), 0.01) << k.c.base.transpose();
+  }
 }
 
 TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
