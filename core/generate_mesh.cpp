@@ -112,16 +112,15 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     if (!refitted) return refitted.error();
     auto reimproved = ImproveQuality(*built, options.improve, ctx);
     if (!reimproved) return reimproved.error();
-    refitted->attempts += fitted->attempts;
-    refitted->seconds += fitted->seconds;
+    const std::uint64_t attempts = fitted->attempts + refitted->attempts;  // both fits count
+    const double seconds = fitted->seconds + refitted->seconds;
     if (reimproved->min_sj_after > improved->min_sj_after) {
       mesh.value() = std::move(built.value());
       fitted = std::move(refitted);
       improved = std::move(reimproved);
-    } else {
-      fitted->attempts = refitted->attempts;
-      fitted->seconds = refitted->seconds;
     }
+    fitted->attempts = attempts;
+    fitted->seconds = seconds;
   }
   clock.Lap("improve");
   ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved->min_sj_before) + " -> " +
