@@ -318,7 +318,12 @@ class Fitter {
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
     } else if (options_.untangling == Untangling::kPoorHexes &&
                options_.extruded_untangling == ExtrudedUntangling::kOn) {
-      UntangleRounds(general);  // the 2.5D method's hexes: nodes inside a material move
+      // The 2.5D method's hexes: nodes inside a material move, and the walls' nodes slide
+      // along their walls (those on a cap plane, a rectilinear interface or a domain side stay).
+      std::vector<int> extruded;
+      for (std::size_t b = 0; b < extrusion_.size(); ++b)
+        if (extrusion_[b]) extruded.push_back(static_cast<int>(b));
+      UntangleRounds(extruded);
       fig_.extruded_untangled = true;
     }
     if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
@@ -1336,11 +1341,13 @@ class Fitter {
     }
   }
 
-  void UntangleRounds(const std::vector<int>& general) {
+  // Descent on the nodes of the touched hexes below untangle_below; the surface nodes of the
+  // bodies in `sliding` slide along their surfaces (feature nodes along their edges).
+  void UntangleRounds(const std::vector<int>& sliding) {
     const double kUntangleBelow = options_.untangle_below;
     const Incidence inc(mesh_.hexes, mesh_.node_count());
-    std::vector<char> is_general(model_.bodies.size(), 0);
-    for (int b : general) is_general[b] = 1;
+    std::vector<char> slides(model_.bodies.size(), 0);
+    for (int b : sliding) slides[b] = 1;
     // Untangling energy of the hexes at v: the squared shortfall of every corner's scaled
     // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it).
     auto energy_at = [&](std::uint32_t v) {
@@ -1377,7 +1384,7 @@ class Fitter {
         one = mesh_.hex_material[*it] == mesh_.hex_material[*inc.begin(v)];
       if (one) return Freedom::kFree;
       auto pr = projected_.find(v);
-      if (pr == projected_.end() || !is_general[pr->second]) return Freedom::kFixed;
+      if (pr == projected_.end() || !slides[pr->second]) return Freedom::kFixed;
       if (Constraints(inc, v, nullptr).count > 0) return Freedom::kFixed;
       // Only nodes of one solid's surface: every interface face at v is that solid's.
       for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)

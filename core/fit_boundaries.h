@@ -86,12 +86,16 @@ enum class FeatureNodes {
 };
 
 // Whether the 2.5D method's fitted hexes are untangled as well (nodes inside a material move;
-// the fitted wall nodes stay).
+// the walls' nodes slide along their walls, those on a cap plane, a rectilinear interface or a
+// domain side stay).
 enum class ExtrudedUntangling {
-  kOff,  // left to ImproveQuality, which makes them valid in most cases (default; TEAM 7: 619
-         // inverted after fitting, none after; untangled first, ImproveQuality stops at -0.002)
+  kOff,  // left to ImproveQuality, which makes them valid in most cases (default; TEAM 7: 339
+         // inverted after fitting, none after; untangled always, TEAM 7 has 20 inverted after
+         // fitting and the same final minimum, but the fit takes 0.70 s instead of 0.34 s,
+         // which would take bench/fit_bench.sh past its 3x)
   kOn,   // GenerateMesh fits again with this when ImproveQuality leaves hexes inverted
-         // (axis-aligned thin cylinders: 8 of 35 left inverted without, 3 with; README)
+         // (axis-aligned thin cylinders: 8 of 35 left inverted without, 3 with, with the sheet's
+         // old way past the caps; caps on a graded domain side: README)
 };
 
 // The 2.5D method's sheet beyond an extruded solid's caps (it runs on 1.5 layers past them).

@@ -705,6 +705,33 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
   }
 }
 
+// A cylinder along z from the domain side z = -20 (outside the bubble, where the 27-tree
+// grades on stretched base cells) to z = 5: the first fit leaves hexes inverted next to the
+// side; the second fit's untangling slides the wall nodes along the wall and leaves none,
+// with every wall node still on the wall. (Its volume is 1.1 % short at this size: the wall's
+// chords in the coarse cells near the side; the 0.5 % bar needs curvatureSize there.)
+TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+  const Cylinder c = MakeCylinder({0.3, 0.2, -20}, {0, 0, 25}, 5.09);
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions no_refit;
+  no_refit.extruded_refit = ExtrudedRefit::kOff;
+  const auto once = GenerateMesh(m, no_refit, {});
+  const auto refit = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(once.ok()) << once.error().message;
+  ASSERT_TRUE(refit.ok()) << refit.error().message;
+  double worst_once = 1.0, worst = 1.0;
+  EXPECT_GT(Inverted(once->mesh, &worst_once), 0u);  // the case needs it
+  EXPECT_EQ(Inverted(refit->mesh, &worst), 0u) << "worst " << worst;
+  EXPECT_GE(worst, 0.3);
+  EXPECT_TRUE(refit->fit.extruded_untangled);
+  EXPECT_EQ(testing::CheckConformity(refit->mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(refit->mesh, c), 0.01);
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(refit->mesh).at(2), exact, 0.02 * exact);
+}
+
 TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
   Model m = Domain(-16, 16, 4);
   Cylinder c;
