@@ -686,8 +686,10 @@ class Fitter {
         in_side.push_back({sf.in_hex, sf.in_face});
         out_side.push_back({sf.out_hex, sf.out_face});
       }
+      depth_fraction_ = options_.extruded_padding_depth;
       PadSide(inc, in_side, [&](std::uint32_t h) { return h < n && in_k[h]; });
       PadSide(inc, out_side, [&](std::uint32_t h) { return h < n && !in_k[h]; });
+      depth_fraction_ = 0.0;
     }
   }
 
@@ -789,8 +791,23 @@ class Fitter {
         const double len = nrm.norm();
         if (len > 0) {
           nrm /= len;
+          // The 2.5D sheet's copies also stay within depth_fraction_ of each of the group's
+          // hexes' depth along the offset (the farthest of its edge ends at the node): in a
+          // cell thinner than the offset (a cap a fraction of a cell from a domain side) the
+          // copy would land past the cell's far side.
+          double dg = delta;
+          if (depth_fraction_ > 0)
+            for (std::size_t i = 0; i < hs.size(); ++i) {
+              if (group[i] != g) continue;
+              const std::uint32_t* hv = &mesh_.hexes[8 * hs[i]];
+              int c = 0;
+              while (c < 7 && hv[c] != v) ++c;
+              double depth = 0.0;
+              for (int k : hex::kCornerFrame[c]) depth = std::max(depth, (s - Pos(mesh_.xyz, hv[k])).dot(nrm));
+              if (depth > 0) dg = std::min(dg, depth_fraction_ * depth);
+            }
           const double d = (o - s).dot(nrm);
-          pos = d <= -delta ? o : Eigen::Vector3d(s - delta * nrm);
+          pos = d <= -dg ? o : Eigen::Vector3d(s - dg * nrm);
         }
         for (int k = 0; k < con.count; ++k) pos[con.axis[k]] = con.coord[k];
         const std::uint32_t c = AddNode(pos);
@@ -1662,6 +1679,7 @@ class Fitter {
   std::unordered_map<std::uint32_t, double> local_size_;
   std::unordered_map<std::uint32_t, std::vector<int>> on_patches_;  // SnapToFeatures: node -> its patches
   bool true_normals_ = false;  // PadSide sets surface nodes' copies off along SurfaceNormalAt
+  double depth_fraction_ = 0.0;  // PadSide's copies within this of their hexes' depth (0: no limit)
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
   std::unordered_set<std::uint32_t> released_;  // Untangle3D: nodes on sharp edges let go (kReleaseWherePoor)
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
@@ -1673,6 +1691,9 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
                                  const FitOptions& options, const RunContext& ctx) {
   if (!(options.padding_offset > 0 && options.padding_offset < 1))
     return InvalidArgument("fit padding offset must be in (0, 1) (got " + std::to_string(options.padding_offset) + ")");
+  if (!(options.extruded_padding_depth >= 0 && options.extruded_padding_depth < 1))
+    return InvalidArgument("fit extruded padding depth must be in [0, 1) (got " +
+                           std::to_string(options.extruded_padding_depth) + ")");
   if (options.smoothing_sweeps < 0)
     return InvalidArgument("fit smoothing sweeps must be >= 0 (got " + std::to_string(options.smoothing_sweeps) + ")");
   for (const FitAttempt& a : options.retries)

@@ -30,7 +30,8 @@
 //      kept;
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
-// again for each earlier sheet through the same node). Rectilinear bodies are untouched:
+// again for each earlier sheet through the same node; for the 2.5D sheet at most
+// extruded_padding_depth of its hexes' depth). Rectilinear bodies are untouched:
 // their faces lie on the DRM planes and stay exact. A mesh without solids is left
 // bit-identical. Not fully captured: sharp edges of solids that are no extrusions where the
 // lattice meets them obliquely are rounded where holding their nodes on them leaves poor
@@ -89,13 +90,13 @@ enum class FeatureNodes {
 // the walls' nodes slide along their walls, those on a cap plane, a rectilinear interface or a
 // domain side stay).
 enum class ExtrudedUntangling {
-  kOff,  // left to ImproveQuality, which makes them valid in most cases (default; TEAM 7: 339
-         // inverted after fitting, none after; untangled always, TEAM 7 has 20 inverted after
-         // fitting and the same final minimum, but the fit takes 0.70 s instead of 0.34 s,
-         // which would take bench/fit_bench.sh past its 3x)
-  kOn,   // GenerateMesh fits again with this when ImproveQuality leaves hexes inverted
-         // (axis-aligned thin cylinders: 8 of 35 left inverted without, 3 with, with the sheet's
-         // old way past the caps; caps on a graded domain side: README)
+  kOff,  // left to ImproveQuality, which makes them valid in most cases (default; TEAM 7: 242
+         // inverted after fitting, none after; untangled always, TEAM 7 has 8 inverted after
+         // fitting and the same final minimum, but the fit takes about twice as long, which
+         // would take bench/fit_bench.sh past its 3x)
+  kOn,   // GenerateMesh fits again with this when ImproveQuality leaves the minimum below
+         // GenerateOptions::extruded_refit_below (axis-aligned thin cylinders: 8 of 35 left
+         // inverted without, 3 with, with the sheet's old way past the caps; README)
 };
 
 // The 2.5D method's sheet beyond an extruded solid's caps (it runs on 1.5 layers past them).
@@ -125,6 +126,13 @@ struct FitOptions {
   // Offset of the padding copies from their sheet, as a fraction of the mean length of the
   // node's hex edges as built. Dimensionless, (0, 1), default 0.35.
   double padding_offset = 0.35;
+  // The 2.5D sheet's copies are also set off at most this fraction of the depth of each hex of
+  // their side at the node along the offset, so that they stay inside cells thinner than the
+  // offset (a cap a fraction of a cell from a domain side: a cylinder along x with its cap at
+  // x = -19.5 in a box from -20 ended with 49 inverted hexes, none with 0.35). Dimensionless,
+  // [0, 1), default 0.35; 0: no limit. (The 3D method's copies are not limited: on the nine
+  // tilted cylinders of bench/tilted_cylinders.py the limit left one of them inverted.)
+  double extruded_padding_depth = 0.35;
   // Sweeps of the along-the-surface smoothing of projected nodes (3D method only; each moves
   // a free surface node half way to the mean of its quad neighbours, then onto the surface).
   int smoothing_sweeps = 8;

@@ -98,10 +98,11 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   }
   auto improved = ImproveQuality(mesh.value(), options.improve, ctx);
   if (!improved) return improved.error();
-  if (options.extruded_refit == ExtrudedRefit::kWhenInverted && fitted->solids > 0 && improved->min_sj_after <= 0 &&
+  if (options.extruded_refit == ExtrudedRefit::kWhenPoor && fitted->solids > 0 &&
+      improved->min_sj_after < options.extruded_refit_below &&
       options.fit.untangling == Untangling::kPoorHexes && options.fit.extruded_untangling == ExtrudedUntangling::kOff &&
       !UsesGeneralMethod(recognition.solids)) {
-    // ImproveQuality left hexes inverted where only the 2.5D method fitted: once more from
+    // ImproveQuality left hexes poor where only the 2.5D method fitted: once more from
     // the built mesh (built again: deterministic, and cheaper than keeping a copy in every
     // run) with the 2.5D hexes untangled first; the better minimum is kept.
     auto built = BuildMesh(model, planned.value(), ctx);

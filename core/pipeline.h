@@ -128,12 +128,13 @@ Result<HexMesh> BuildMesh(const Model& model, const PlannedRefinement& plan, con
 // An error it returns ends GenerateMesh with that error (once quality is done).
 using MeshBuiltHook = std::function<Status(const HexMesh& mesh)>;
 
-// What GenerateMesh does when ImproveQuality leaves hexes inverted and only the 2.5D method
-// fitted (no solid of the 3D method, which untangles and retries on its own).
+// What GenerateMesh does when ImproveQuality leaves the minimum scaled Jacobian below
+// GenerateOptions::extruded_refit_below and only the 2.5D method fitted (no solid of the 3D
+// method, which untangles and retries on its own).
 enum class ExtrudedRefit {
   kOff,
-  kWhenInverted,  // fit and improve again from the built mesh with the 2.5D hexes untangled
-                  // (FitOptions::extruded_untangling kOn); the better minimum is kept (default)
+  kWhenPoor,  // fit and improve again from the built mesh with the 2.5D hexes untangled
+              // (FitOptions::extruded_untangling kOn); the better minimum is kept (default)
 };
 
 struct GenerateOptions {
@@ -143,7 +144,11 @@ struct GenerateOptions {
   std::uint64_t max_elements_cap = 0;      // a caller-wide cap (server); 0 = none
   FitOptions fit;                          // boundary fitting of those bodies after BuildMesh
   ImproveOptions improve;                  // the quality-improvement stage after fitting
-  ExtrudedRefit extruded_refit = ExtrudedRefit::kWhenInverted;
+  ExtrudedRefit extruded_refit = ExtrudedRefit::kWhenPoor;
+  // Scaled Jacobian, [-1, 1]; default 0.3, the bar (at 0, only meshes left inverted
+  // were fitted again: bench/tilted_cylinders.py --along-z --random 40 --seed 6 kept two
+  // cylinders at 0.121 and 0.191 that the second fit takes to 0.37).
+  double extruded_refit_below = 0.3;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures

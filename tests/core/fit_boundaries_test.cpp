@@ -632,8 +632,8 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
 // inverted (radius 8, base off the lattice by (0.7, 0.1)): GenerateMesh fits it again with
 // the 2.5D hexes untangled first and keeps the better mesh, here one without an inverted hex
 // that meets the bars (counted here, apart from the report).
-// (With the sheet's old way past the caps, SheetPastCaps::kAllProjected, which leaves this
-// case inverted: the default leaves none there.)
+// (With the sheet's old way past the caps, SheetPastCaps::kAllProjected, and no depth limit
+// on the padding copies, which leaves this case inverted: the defaults leave none.)
 TEST(FitBoundaries, AnExtrudedSolidLeftInvertedIsFittedAgainWithUntangling) {
   Model m = Domain(-20, 20, 4);
   m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
@@ -641,6 +641,7 @@ TEST(FitBoundaries, AnExtrudedSolidLeftInvertedIsFittedAgainWithUntangling) {
   m.bodies.push_back({"iron", 2, c});
   GenerateOptions no_refit, with_refit;
   no_refit.fit.sheet_past_caps = with_refit.fit.sheet_past_caps = SheetPastCaps::kAllProjected;
+  no_refit.fit.extruded_padding_depth = with_refit.fit.extruded_padding_depth = 0;
   no_refit.extruded_refit = ExtrudedRefit::kOff;
   const auto once = GenerateMesh(m, no_refit, {});
   const auto refit = GenerateMesh(m, with_refit, {});
@@ -687,6 +688,7 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
     m.bodies.push_back({"iron", 2, k.c});
     GenerateOptions old_way;
     old_way.fit.sheet_past_caps = SheetPastCaps::kAllProjected;
+    old_way.fit.extruded_padding_depth = 0;  // no limit (the default limit alone mends some of them)
     const auto before = GenerateMesh(m, old_way, {});
     const auto after = GenerateMesh(m, {}, {});
     ASSERT_TRUE(before.ok()) << before.error().message;
@@ -730,6 +732,37 @@ TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
   EXPECT_LE(FarthestInterfaceNode(refit->mesh, c), 0.01);
   const double exact = kPi * c.radius * c.radius * c.axis.norm();
   EXPECT_NEAR(testing::MeshMaterialVolumes(refit->mesh).at(2), exact, 0.02 * exact);
+}
+
+// A cylinder along x whose cap lies half a unit from the domain side, outside the bubble:
+// the cells between them are thinner than the padding offset. With the copies' depth limit
+// (FitOptions::extruded_padding_depth) no hex is inverted; without it the padding copies
+// land past the thin cells' far sides. (Its minimum, 0.08, stays below the 0.3: the
+// README lists it as not done.)
+TEST(FitBoundaries, TheExtrudedPaddingStaysInsideThinCells) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+  const Cylinder c = MakeCylinder({-19.5, 0.52, -2.96}, {30.94, 0, 0}, 5.09);
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions unlimited;
+  unlimited.fit.extruded_padding_depth = 0;
+  const auto before = GenerateMesh(m, unlimited, {});
+  const auto after = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(before.ok()) << before.error().message;
+  ASSERT_TRUE(after.ok()) << after.error().message;
+  double worst_before = 1.0, worst = 1.0;
+  EXPECT_GT(Inverted(before->mesh, &worst_before), 0u);  // the case needs it
+  EXPECT_EQ(Inverted(after->mesh, &worst), 0u) << "worst " << worst;
+  EXPECT_EQ(testing::CheckConformity(after->mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(after->mesh, c), 0.01);
+  for (double bad : {-0.1, 1.0, std::nan("")}) {
+    GenerateOptions o;
+    o.fit.extruded_padding_depth = bad;
+    const auto r = GenerateMesh(m, o, {});
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+    EXPECT_NE(r.error().message.find("extruded padding depth"), std::string::npos) << r.error().message;
+  }
 }
 
 TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
