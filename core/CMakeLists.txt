@@ -7,6 +7,9 @@ add_library(hexmesh_core
   curvature_sizing.cpp
   exact_volumes.cpp
   fit_boundaries.cpp
+  fit_extruded.cpp
+  fit_surface.cpp
+  fit_untangle.cpp
   generate_mesh.cpp
   improve_quality.cpp
   plan_refinement.cpp

@@ -1,0 +1,209 @@
+// The untangling of boundary fitting (fit_boundaries.h): descent on the nodes of the poor
+// fitted hexes, the release of sharp-edge nodes where holding them leaves hexes poor, and their
+// return onto their edges.
+#include "core/fitter.h"
+
+namespace hexmesh::fit_detail {
+
+void Fitter::Untangle3D(const std::vector<int>& general) {
+  UntangleRounds(general);
+  if (options_.feature_nodes == FeatureNodes::kFree) ReturnToEdges();
+  if (options_.feature_nodes != FeatureNodes::kReleaseWherePoor) return;
+  const Incidence inc(mesh_.hexes, mesh_.node_count());
+  auto release = [&](std::uint32_t v) {
+    const auto on = on_patches_.find(v);
+    return on != on_patches_.end() && on->second.size() >= 2 && projected_.count(v) && released_.insert(v).second;
+  };
+  for (int stage = 0; stage < kReleaseStages; ++stage) {
+    std::vector<std::uint32_t> poor;
+    for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h)
+      if (Touched(h) && HexSJ(h) < options_.retry_below) poor.push_back(h);
+    std::size_t let_go = 0;
+    for (std::uint32_t h : poor)
+      for (int c = 0; c < 8; ++c) let_go += release(mesh_.hexes[8 * h + c]);
+    if (let_go == 0)
+      for (std::uint32_t h : poor)
+        for (int c = 0; c < 8; ++c) {
+          const std::uint32_t v = mesh_.hexes[8 * h + c];
+          for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+            for (int k = 0; k < 8; ++k) let_go += release(mesh_.hexes[8 * *it + k]);
+        }
+    if (let_go == 0) break;
+    UntangleRounds(general);
+  }
+  ReturnToEdges();
+}
+
+void Fitter::ReturnToEdges() {
+  const Incidence inc(mesh_.hexes, mesh_.node_count());
+  std::vector<std::uint32_t> edge_nodes;
+  for (const auto& [v, ps] : on_patches_)
+    if (ps.size() == 2 && projected_.count(v)) edge_nodes.push_back(v);
+  std::sort(edge_nodes.begin(), edge_nodes.end());
+  auto off_edge = [&](std::uint32_t v, Eigen::Vector3d* onto) {
+    const std::vector<int>& ps = on_patches_.at(v);
+    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+    *onto = ClosestOnFeature(projected_.at(v), ps[0], ps[1], p);
+    return (*onto - p).norm() > 1e-9 * LocalSize(v);
+  };
+  for (int pass = 0; pass < 2; ++pass)
+    for (std::uint32_t v : edge_nodes) {
+      Eigen::Vector3d q;
+      if (!off_edge(v, &q)) continue;
+      const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+      const double before = WorstAt(inc, v);
+      for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
+      if (WorstAt(inc, v) >= std::min(options_.retry_below, before)) moved_node_[v] = 1;
+      else
+        for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = p[a];
+    }
+  fig_.feature_nodes_released = 0;
+  for (std::uint32_t v : edge_nodes) {
+    Eigen::Vector3d q;
+    fig_.feature_nodes_released += off_edge(v, &q);
+  }
+}
+
+void Fitter::UntangleRounds(const std::vector<int>& sliding) {
+  const double kUntangleBelow = options_.untangle_below;
+  const Incidence inc(mesh_.hexes, mesh_.node_count());
+  std::vector<char> slides(model_.bodies.size(), 0);
+  for (int b : sliding) slides[b] = 1;
+  // Untangling energy of the hexes at v: the squared shortfall of every corner's scaled
+  // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it).
+  auto energy_at = [&](std::uint32_t v) {
+    double e = 0.0;
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) {
+      const std::uint32_t* hv = &mesh_.hexes[8 * *it];
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d o = Pos(mesh_.xyz, hv[c]);
+        // Edges shorter than a tenth of the corner's mean edge count as that long, so
+        // a collapsed edge (two nodes on one point) still has a gradient that parts them.
+        Eigen::Vector3d ed[3];
+        double len[3], mean = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          ed[k] = Pos(mesh_.xyz, hv[hex::kCornerFrame[c][k]]) - o;
+          len[k] = ed[k].norm();
+          mean += len[k] / 3;
+        }
+        for (int k = 0; k < 3; ++k) ed[k] /= std::max({len[k], 0.1 * mean, 1e-300});
+        const double shortfall = kUntangleBelow - ed[0].dot(ed[1].cross(ed[2]));
+        if (shortfall > 0) e += shortfall * shortfall;
+      }
+    }
+    return e;
+  };
+  enum class Freedom { kFixed, kFree, kOnSurface };
+  std::unordered_map<std::uint32_t, Freedom> freedom;
+  auto classify = [&](std::uint32_t v) {
+    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+    const Box& dom = model_.domain.box;
+    for (int a = 0; a < 3; ++a)
+      if (p[a] == dom.min[a] || p[a] == dom.max[a]) return Freedom::kFixed;
+    bool one = true;
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && one; ++it)
+      one = mesh_.hex_material[*it] == mesh_.hex_material[*inc.begin(v)];
+    if (one) return Freedom::kFree;
+    auto pr = projected_.find(v);
+    if (pr == projected_.end() || !slides[pr->second]) return Freedom::kFixed;
+    if (Constraints(inc, v, nullptr).count > 0) return Freedom::kFixed;
+    // Only nodes of one solid's surface: every interface face at v is that solid's.
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+      for (int f = 0; f < 6; ++f) {
+        const FaceKey q = FaceNodes(mesh_.hexes, *it, f);
+        if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+        const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, *it, f);
+        if (o == kNone || mesh_.hex_material[o] == mesh_.hex_material[*it]) continue;
+        if (std::max(OwnerConst(*it), OwnerConst(o)) != pr->second) return Freedom::kFixed;
+      }
+    return Freedom::kOnSurface;
+  };
+  for (int round = 0; round < 2; ++round) {
+    std::vector<std::uint32_t> work;
+    for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h)
+      if (Touched(h) && HexSJ(h) < kUntangleBelow)
+        for (int c = 0; c < 8; ++c) work.push_back(mesh_.hexes[8 * h + c]);
+    std::sort(work.begin(), work.end());
+    work.erase(std::unique(work.begin(), work.end()), work.end());
+    if (work.empty()) return;
+    bool gained_any = false;
+    // A sweep visits the nodes that moved in the last one and their neighbours.
+    std::vector<char> active(work.size(), 1), next(work.size(), 0);
+    for (int sweep = 0; sweep < 20; ++sweep) {
+      bool gained = false;
+      double energy = 0.0, drop = 0.0;  // over the sweep's nodes: before their move, and its fall
+      std::fill(next.begin(), next.end(), 0);
+      for (std::size_t wi = 0; wi < work.size(); ++wi) {
+        if (!active[wi]) continue;
+        const std::uint32_t v = work[wi];
+        auto fr = freedom.find(v);
+        if (fr == freedom.end()) fr = freedom.emplace(v, classify(v)).first;
+        if (fr->second == Freedom::kFixed) continue;
+        const double e0 = energy_at(v);
+        if (e0 == 0.0) continue;  // every corner of its hexes reaches kUntangleBelow
+        energy += e0;
+        const double worst0 = WorstAt(inc, v);
+        const Eigen::Vector3d start = Pos(mesh_.xyz, v);
+        const double size = std::max(LocalSize(v), 1e-300);
+        const SolidIndex* surface = fr->second == Freedom::kOnSurface ? SolidOf(projected_.at(v))->index.get() : nullptr;
+        // A node on a sharp edge slides along it (a corner stays): the edge is kept.
+        const std::vector<int>* edge = nullptr;
+        if (surface && options_.feature_nodes != FeatureNodes::kFree && !released_.count(v))
+          if (const auto on = on_patches_.find(v); on != on_patches_.end() && on->second.size() >= 2) edge = &on->second;
+        auto place = [&](Eigen::Vector3d q) {
+          if (edge != nullptr)
+            q = edge->size() == 2 ? ClosestOnFeature(projected_.at(v), (*edge)[0], (*edge)[1], q) : start;
+          else if (surface)
+            q = surface->Closest(q).point;
+          for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
+          return q;
+        };
+        Eigen::Vector3d g;
+        const double dh = 1e-4 * size;
+        for (int a = 0; a < 3; ++a) {
+          mesh_.xyz[3 * v + a] = start[a] + dh;
+          const double ep = energy_at(v);
+          mesh_.xyz[3 * v + a] = start[a] - dh;
+          const double em = energy_at(v);
+          mesh_.xyz[3 * v + a] = start[a];
+          g[a] = (ep - em) / (2 * dh);
+        }
+        // On a surface, along its tangent plane (a step off it would be projected straight
+        // back, onto the feature edge when the node lies near one).
+        if (surface) {
+          const Eigen::Vector3d n = surface->Closest(start).normal;
+          g -= g.dot(n) * n;
+        }
+        Eigen::Vector3d best_p = start;
+        if (g.norm() > 0) {
+          double t = 0.3 * size / g.norm();
+          for (int k = 0; k < 10; ++k, t *= 0.5) {
+            const Eigen::Vector3d q = place(start - t * g);
+            const double e1 = energy_at(v);
+            if (e1 < e0 - 1e-12 && WorstAt(inc, v) >= worst0) {
+              best_p = q;
+              drop += e0 - e1;
+              break;
+            }
+          }
+        }
+        for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = best_p[a];
+        if (best_p != start) {
+          gained = true;
+          moved_node_[v] = 1;
+          for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+            for (int c = 0; c < 8; ++c) {
+              const auto w = std::lower_bound(work.begin(), work.end(), mesh_.hexes[8 * *it + c]);
+              if (w != work.end() && *w == mesh_.hexes[8 * *it + c]) next[w - work.begin()] = 1;
+            }
+        }
+      }
+      active.swap(next);
+      gained_any = gained_any || gained;
+      if (!gained || drop < 1e-3 * energy) break;  // converged
+    }
+    if (!gained_any) break;
+  }
+}
+
+}  // namespace hexmesh::fit_detail
