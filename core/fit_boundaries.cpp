@@ -27,14 +27,18 @@ Result<FitFigures> Fitter::Run() {
   for (std::size_t b = 0; b < solids_.by_body.size(); ++b)
     if (const PreparedSolid* solid = solids_.by_body[b].get()) extrusion_[b] = DetectExtrusion(*solid->index, 0.5);
   // The solids, in body order: extruded ones in 2.5D, the others in 3D afterwards.
-  std::vector<int> general;
+  std::vector<int> general, extruded;
   for (std::size_t b = 0; b < solids_.by_body.size(); ++b) {
     const PreparedSolid* solid = solids_.by_body[b].get();
     if (solid == nullptr || AllFacesOnExactPlanes(*solid)) continue;
     if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
     ctx_.report("fit", 0.2 + 0.5 * b / solids_.by_body.size(), "fitting " + model_.bodies[b].name);
-    if (extrusion_[b]) ExtrudedSheet(static_cast<int>(b), *extrusion_[b]);
-    else general.push_back(static_cast<int>(b));
+    if (extrusion_[b]) {
+      ExtrudedSheet(static_cast<int>(b), *extrusion_[b]);
+      extruded.push_back(static_cast<int>(b));
+    } else {
+      general.push_back(static_cast<int>(b));
+    }
   }
   if (!general.empty()) {
     Unpinch(general);
@@ -48,9 +52,6 @@ Result<FitFigures> Fitter::Run() {
              options_.extruded_untangling == ExtrudedUntangling::kOn) {
     // The 2.5D method's hexes: nodes inside a material move, and the walls' nodes slide
     // along their walls (those on a cap plane, a rectilinear interface or a domain side stay).
-    std::vector<int> extruded;
-    for (std::size_t b = 0; b < extrusion_.size(); ++b)
-      if (extrusion_[b]) extruded.push_back(static_cast<int>(b));
     UntangleRounds(extruded);
     fig_.extruded_untangled = true;
   }
@@ -112,9 +113,7 @@ double Fitter::LocalSize(std::uint32_t v) {
   int count = 0;
   for (const std::uint32_t* h = original_inc_->begin(v); h != original_inc_->end(v); ++h) {
     const std::uint32_t* hv = &original_conn_[8 * *h];
-    int c = 0;
-    while (c < 7 && hv[c] != v) ++c;
-    for (int k : hex::kCornerFrame[c]) {
+    for (int k : hex::kCornerFrame[CornerOf(hv, v)]) {
       sum += (Pos(original_xyz_, hv[k]) - Pos(original_xyz_, v)).norm();
       ++count;
     }

@@ -97,6 +97,13 @@ inline std::vector<int> GroupsAtNode(const std::vector<std::uint32_t>& conn, con
   return group;
 }
 
+// The corner of hex `hv` (its 8 node ids, canonical order) at node v (7 when v is not one).
+inline int CornerOf(const std::uint32_t* hv, std::uint32_t v) {
+  int c = 0;
+  while (c < 7 && hv[c] != v) ++c;
+  return c;
+}
+
 inline Eigen::Vector3d Pos(const std::vector<double>& xyz, std::uint32_t v) {
   return {xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]};
 }
@@ -461,10 +468,8 @@ class Fitter {
             for (std::size_t i = 0; i < hs.size(); ++i) {
               if (group[i] != g) continue;
               const std::uint32_t* hv = &mesh_.hexes[8 * hs[i]];
-              int c = 0;
-              while (c < 7 && hv[c] != v) ++c;
               double depth = 0.0;
-              for (int k : hex::kCornerFrame[c]) depth = std::max(depth, (s - Pos(mesh_.xyz, hv[k])).dot(nrm));
+              for (int k : hex::kCornerFrame[CornerOf(hv, v)]) depth = std::max(depth, (s - Pos(mesh_.xyz, hv[k])).dot(nrm));
               if (depth > 0) dg = std::min(dg, depth_fraction_ * depth);
             }
           const double d = (o - s).dot(nrm);
