@@ -411,6 +411,15 @@ Model CylinderInBubble(const Cylinder& c) {
   return m;
 }
 
+// An iron cylinder in a 40^3 air box of base size 4 with one bubble of size 1.5 (the
+// cylinders of bench/tilted_cylinders.py --along-z).
+Model CylinderInSmallBubble(const Cylinder& c) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+  m.bodies.push_back({"iron", 2, c});
+  return m;
+}
+
 // Nodes where the hexes of `material` (or the others) fall into two groups or more, joined
 // across the faces at the node: a pinched interface (computed here, apart from the core).
 std::size_t PinchedNodes(const HexMesh& mesh, int material) {
@@ -635,10 +644,8 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
 // (With the sheet's old way past the caps, SheetPastCaps::kAllProjected, and no depth limit
 // on the padding copies, which leaves this case inverted: the defaults leave none.)
 TEST(FitBoundaries, AnExtrudedSolidLeftInvertedIsFittedAgainWithUntangling) {
-  Model m = Domain(-20, 20, 4);
-  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
   const Cylinder c = MakeCylinder({0.7, 0.1, -7.5}, {0, 0, 15}, 8);
-  m.bodies.push_back({"iron", 2, c});
+  Model m = CylinderInSmallBubble(c);
   GenerateOptions no_refit, with_refit;
   no_refit.fit.sheet_past_caps = with_refit.fit.sheet_past_caps = SheetPastCaps::kAllProjected;
   no_refit.fit.extruded_padding_depth = with_refit.fit.extruded_padding_depth = 0;
@@ -683,9 +690,7 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
       {MakeCylinder({1.1, 0.9, -7.5}, {0, 0, 15}, 3), false},             // fins past both caps
   };
   for (const Case& k : cases) {
-    Model m = Domain(-20, 20, 4);
-    m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
-    m.bodies.push_back({"iron", 2, k.c});
+    Model m = CylinderInSmallBubble(k.c);
     GenerateOptions old_way;
     old_way.fit.sheet_past_caps = SheetPastCaps::kAllProjected;
     old_way.fit.extruded_padding_depth = 0;  // no limit (the default limit alone mends some of them)
@@ -713,10 +718,8 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
 // with every wall node still on the wall. (Its volume is 1.1 % short at this size: the wall's
 // chords in the coarse cells near the side; the 0.5 % bar needs curvatureSize there.)
 TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
-  Model m = Domain(-20, 20, 4);
-  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
   const Cylinder c = MakeCylinder({0.3, 0.2, -20}, {0, 0, 25}, 5.09);
-  m.bodies.push_back({"iron", 2, c});
+  Model m = CylinderInSmallBubble(c);
   GenerateOptions no_refit;
   no_refit.extruded_refit = ExtrudedRefit::kOff;
   const auto once = GenerateMesh(m, no_refit, {});
@@ -740,10 +743,8 @@ TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
 // land past the thin cells' far sides. (Its minimum, 0.08, stays below the 0.3: the
 // README lists it as not done.)
 TEST(FitBoundaries, TheExtrudedPaddingStaysInsideThinCells) {
-  Model m = Domain(-20, 20, 4);
-  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
   const Cylinder c = MakeCylinder({-19.5, 0.52, -2.96}, {30.94, 0, 0}, 5.09);
-  m.bodies.push_back({"iron", 2, c});
+  Model m = CylinderInSmallBubble(c);
   GenerateOptions unlimited;
   unlimited.fit.extruded_padding_depth = 0;
   const auto before = GenerateMesh(m, unlimited, {});
