@@ -8,6 +8,7 @@ add_library(hexmesh_core
   exact_volumes.cpp
   fit_boundaries.cpp
   fit_extruded.cpp
+  fit_pillows.cpp
   fit_surface.cpp
   fit_untangle.cpp
   generate_mesh.cpp

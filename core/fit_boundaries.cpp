@@ -46,8 +46,19 @@ Result<FitFigures> Fitter::Run() {
     std::vector<SheetFace> faces = FindSolidFaces(inc, general);
     fig_.interface_quads += faces.size();
     Project3D(inc, faces);
+    const bool pillows = options_.padding == PaddingLayers::kBothSides &&
+                         options_.patch_pillows == PatchPillows::kEachPatch;
+    std::vector<FaceKey> keys;
+    if (pillows)
+      for (const SheetFace& sf : faces) keys.push_back(FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face));
     if (options_.padding == PaddingLayers::kBothSides) PadMaterials(inc, faces);
     if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
+    // The pillows go on the untangled padding (on tangled hexes their copies' offsets are
+    // no good), and the mesh is untangled again.
+    if (pillows) {
+      PillowPatches(keys);
+      if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
+    }
   } else if (options_.untangling == Untangling::kPoorHexes &&
              options_.extruded_untangling == ExtrudedUntangling::kOn) {
     // The 2.5D method's hexes: nodes inside a material move, and the walls' nodes slide
@@ -342,6 +353,7 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
     again.unpinch = a.unpinch;
     again.padding_normals = a.padding_normals;
     again.feature_nodes = a.feature_nodes;
+    again.patch_pillows = a.patch_pillows;
     HexMesh trial = *input;
     Result<FitFigures> r = Fitter(trial, model, solids, again, ctx).Run();
     ++attempts;

@@ -20,7 +20,9 @@
 //      line of two, when they lie in one; on sharp edges and corners of the surface), are
 //      smoothed along the surface, and every material next to the surface is padded along
 //      its connected interface (copies set off along the true surface normal); then the
-//      hexes left below scaled Jacobian 0.5 are untangled and improved (nodes inside a
+//      hexes left below scaled Jacobian 0.5 are untangled and improved; then the padding of
+//      each patch of a solid with sharp edges is pillowed, so every edge of the patch's
+//      border gets a ring quad on each side (PatchPillows), and untangled again (nodes inside a
 //      material move, surface nodes slide along the surface, nodes on sharp edges along
 //      the edge; where hexes stay below FitOptions::retry_below, the edge nodes of those
 //      hexes are let go and untangled again, and go back onto their edge afterwards where
@@ -35,8 +37,8 @@
 // their faces lie on the DRM planes and stay exact. A mesh without solids is left
 // bit-identical. Not fully captured: sharp edges of solids that are no extrusions where the
 // lattice meets them obliquely are rounded where holding their nodes on them leaves poor
-// hexes (FitFigures::feature_nodes_released; bench/tilted_cylinders.py and the README give
-// how often and how many).
+// hexes, with the pillows and without (FitFigures::feature_nodes_released;
+// bench/tilted_cylinders.py and the README give how often and how many).
 #pragma once
 
 #include <cstdint>
@@ -113,12 +115,29 @@ enum class SheetPastCaps {
   kAllProjected,
 };
 
+// Whether the 3D method gives each side of its solids' sharp edges a ring of quads. The lattice
+// meets an oblique rim in a staircase of mesh edges; where the staircase turns, one interface
+// quad has two of its edges on the rim, and with its three corners on the edge it is flat
+// across it (without pillows its middle corner is put back onto the patch, and the edge is
+// cut there). After the padding and its untangling, the padding hexes on both sides of each
+// patch's quads are pillowed (a sheet around them that crosses the interface along the
+// patch's border): every edge of the border then has a ring quad on each side with one edge
+// on the rim, the turn's middle corner stays on the edge, and its copy, off the edge, takes
+// the turn. The mesh is then untangled again. Patches on an exact axis plane are left alone
+// (their rims' nodes stay in the plane). Costs about 5% more hexes and three to five times
+// the fit's time per attempt (bench/tilted_cylinders.py).
+enum class PatchPillows {
+  kNone,       // the interface quads as the lattice gives them (the method before 2026-12-20)
+  kEachPatch,  // a pillow around the padding of each patch of a solid with sharp edges (default)
+};
+
 // One attempt of the 3D method (see FitOptions::retries).
 struct FitAttempt {
   double untangle_below = 0.5;  // FitOptions::untangle_below
   UnpinchBy unpinch = UnpinchBy::kSmallestGroup;
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
   FeatureNodes feature_nodes = FeatureNodes::kStayOnFeatures;
+  PatchPillows patch_pillows = PatchPillows::kEachPatch;
 };
 
 struct FitOptions {
@@ -147,6 +166,7 @@ struct FitOptions {
   FeatureNodes feature_nodes = FeatureNodes::kReleaseWherePoor;
   ExtrudedUntangling extruded_untangling = ExtrudedUntangling::kOff;
   SheetPastCaps sheet_past_caps = SheetPastCaps::kTapered;
+  PatchPillows patch_pillows = PatchPillows::kEachPatch;
   // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
   // [-1, 1], default 0.3, the bar), or reaches it only with nodes let go off sharp
   // edges, the fit is made again from the input mesh with each of `retries` in turn: until one
@@ -154,23 +174,32 @@ struct FitOptions {
   // reaches it at all. Kept: the fewest inverted hexes, then reaching the bar, then the fewest
   // edge nodes off their edges, then the highest minimum. Which settings reach it is chaotic
   // in the node positions (a rounding difference can decide), so further attempts catch most
-  // of the cases the first leaves; they cost time only in those cases. The first retries let
-  // edge nodes go only where hexes stay poor, the later ones let them all leave the edges
-  // (validity before crisp edges). Thresholds in (0, 1]; empty: one attempt.
+  // of the cases the first leaves; they cost time only in those cases. The first retries
+  // pillow the patches and let edge nodes go only where hexes stay poor, the next ones do the
+  // same without the pillows (the pillowed hexes are thinner, and some cases reach the bar
+  // only with many rim nodes let go with them, few without), the last ones let every edge node
+  // leave its edge, without pillows (validity before crisp edges). Thresholds in (0, 1];
+  // empty: one attempt.
+  static constexpr PatchPillows kPillows = PatchPillows::kEachPatch, kNoPillows = PatchPillows::kNone;
   double retry_below = 0.3;
   std::vector<FitAttempt> retries = {
-      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
-      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
-      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor},
-      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor},
-      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
-      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
-      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
-      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kFree},
-      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree},
-      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree},
-      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree},
-      {0.6, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kFree}};
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kPillows},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kPillows},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kPillows},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor, kPillows},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kNoPillows},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kNoPillows},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kNoPillows},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kNoPillows},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor, kNoPillows},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree, kNoPillows},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree, kNoPillows},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kFree, kNoPillows},
+      {0.6, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows}};
 };
 
 // Per-material volume of the mesh against the exact volume of the input solids.

@@ -238,12 +238,14 @@ void Fitter::SnapToFeatures(const std::vector<SheetFace>& faces, const std::vect
                             const std::unordered_map<std::uint32_t, std::array<int, 3>>& node_solids,
                             const std::vector<char>& constrained, std::vector<char>& feature) {
   std::unordered_map<std::uint32_t, std::vector<int>> patches;  // node -> patches of its quads
+  face_patch_.assign(faces.size(), -1);
   for (std::size_t i = 0; i < faces.size(); ++i) {
     const int solid = solid_of_face_[i];
     if (!FeaturesOf(solid).any()) continue;
     const FaceKey q = FaceNodes(mesh_.hexes, faces[i].in_hex, faces[i].in_face);
     const Eigen::Vector3d c = 0.25 * (Pos(mesh_.xyz, q[0]) + Pos(mesh_.xyz, q[1]) + Pos(mesh_.xyz, q[2]) + Pos(mesh_.xyz, q[3]));
     const int patch = FeaturesOf(solid).patch[SolidOf(solid)->index->Closest(c).triangle];
+    face_patch_[i] = patch;
     for (std::uint32_t v : q) patches[v].push_back(patch);
   }
   if (patches.empty()) return;
@@ -293,10 +295,12 @@ void Fitter::SnapToFeatures(const std::vector<SheetFace>& faces, const std::vect
   }
   // A quad with three corners on one feature edge would be flat across it (its middle
   // corner's angle near 180 degrees): that middle corner goes back onto the quad's patch, so
-  // the feature runs along the quad's other corners there.
+  // the feature runs along the quad's other corners there. (Not with PatchPillows: the pillow
+  // gives the middle corner two ring quads and a copy off the edge.)
   std::unordered_map<std::uint32_t, std::size_t> slot;
   for (std::size_t i = 0; i < nodes.size(); ++i) slot[nodes[i]] = i;
-  for (std::size_t i = 0; i < faces.size(); ++i) {
+  const bool pillows = options_.patch_pillows == PatchPillows::kEachPatch && options_.padding == PaddingLayers::kBothSides;
+  for (std::size_t i = 0; i < faces.size() && !pillows; ++i) {
     const int solid = solid_of_face_[i];
     if (!FeaturesOf(solid).any()) continue;
     const FaceKey q = FaceNodes(mesh_.hexes, faces[i].in_hex, faces[i].in_face);

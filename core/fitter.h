@@ -2,7 +2,8 @@
 // the mesh helpers it shares and the Fitter, one fit of the solids of a model. Its stages
 // are defined in fit_boundaries.cpp (the driver, labels, quads and figures), fit_extruded.cpp
 // (the 2.5D method's sheet), fit_surface.cpp (the 3D method: projection, sharp features,
-// padding) and fit_untangle.cpp (the 3D method's untangling; also the 2.5D hexes').
+// padding), fit_pillows.cpp (the 3D method's pillows around the patches) and fit_untangle.cpp
+// (the 3D method's untangling; also the 2.5D hexes').
 #pragma once
 
 #include "core/fit_boundaries.h"
@@ -16,6 +17,7 @@
 #include <limits>
 #include <optional>
 #include <map>
+#include <set>
 #include <memory>
 #include <unordered_map>
 #include <unordered_set>
@@ -559,6 +561,20 @@ class Fitter {
   // must be closed or end on the domain box).
   void PadMaterials(const Incidence& inc, const std::vector<SheetFace>& solid_faces);
 
+  // PatchPillows::kEachPatch, after the padding and its untangling: `keys` are the 3D
+  // interface quads as projected (before the padding), face_patch_ their patches. Patch by
+  // patch (but those on an exact axis plane), the padding hexes on both sides of the patch's
+  // quads are pillowed (PadSide on the faces bounding them, its copies then placed by
+  // PlacePillowCopies); the copies that land on the interface (the ring's inner nodes) go onto
+  // the patch and are smoothed along it, kPillowSmoothingSweeps times; the nodes of the
+  // patches' borders go onto their feature edge. Run untangles again afterwards.
+  static constexpr int kPillowSmoothingSweeps = 4;
+  void PillowPatches(const std::vector<FaceKey>& keys);
+
+  // Where PillowPatches' copies go: the pillow (PadSide) made the hexes from hexes_before on
+  // and the nodes from nodes_before on, its copies.
+  void PlacePillowCopies(std::size_t hexes_before, std::size_t nodes_before);
+
   // The 3D method leaves hexes folded where the staircase met a sharp edge obliquely (quads
   // that straddle the edge or crowd against it). Untangling by descent on the nodes of the
   // hexes whose scaled Jacobian is below kUntangleBelow: a node inside one material moves
@@ -682,6 +698,7 @@ class Fitter {
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
   std::unordered_set<std::uint32_t> released_;  // Untangle3D: nodes on sharp edges let go (kReleaseWherePoor)
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
+  std::vector<int> face_patch_;  // SnapToFeatures: per 3D solid face, its patch (-1: no sharp edges)
 };
 
 }  // namespace hexmesh::fit_detail

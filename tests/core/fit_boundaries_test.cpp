@@ -527,7 +527,8 @@ TEST(FitBoundaries, UntanglingATiltedCylinderLeavesNoInvertedHex) {
   EXPECT_LE(FarthestInterfaceNode(on->mesh, c), 0.01);
 }
 
-// A tilted cylinder whose first attempt (the default settings alone) leaves hexes inverted
+// A tilted cylinder whose first attempt (the default settings alone, without the pillows)
+// leaves hexes inverted
 // at a pinch of its rim: the retries make it again with other settings and keep the best
 // attempt, here one without an inverted hex (counted here, apart from the fit's figures).
 TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
@@ -535,8 +536,11 @@ TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
   const Model m = CylinderInBubble(c);
   GenerateOptions once;
   once.fit.retries.clear();
+  once.fit.patch_pillows = PatchPillows::kNone;  // (the case is one without the pillows)
+  GenerateOptions all = once;
+  all.fit.retries = GenerateOptions().fit.retries;
   const auto first = GenerateMesh(m, once, {});
-  const auto best = GenerateMesh(m, {}, {});
+  const auto best = GenerateMesh(m, all, {});
   ASSERT_TRUE(first.ok()) << first.error().message;
   ASSERT_TRUE(best.ok()) << best.error().message;
   EXPECT_EQ(first->fit.attempts, 1u);
@@ -600,8 +604,45 @@ TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
   EXPECT_GT(std::max(LargestRimGap(loose->mesh, c, 0.0), LargestRimGap(loose->mesh, c, c.axis.norm())), 2 * 1.34);
 }
 
-// The README's tilted cylinder, one attempt each: holding every rim node on the rims leaves
-// hexes below the bar; letting go of only the rim nodes of those hexes (kReleaseWherePoor)
+// The README's tilted cylinder. Without the pillows around its patches (PatchPillows::kNone)
+// the lattice's staircase turns leave quads with three corners on a rim, and the fit keeps
+// its hexes above the bar only by letting some rim nodes go: the rims are rounded there.
+// With them (the default) every border edge gets a ring quad on each side: every rim node
+// is held, and both rims carry interface nodes all around, closer than without (measured
+// here from the mesh, apart from the report).
+TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
+  const Cylinder c = MakeCylinder({-10, -10, -20}, {20, 20, 40}, 12);
+  const Model m = CylinderInBubble(c);
+  GenerateOptions without;  // no pillows in any attempt
+  without.fit.patch_pillows = PatchPillows::kNone;
+  auto& retries = without.fit.retries;
+  retries.erase(std::remove_if(retries.begin(), retries.end(),
+                               [](const FitAttempt& a) { return a.patch_pillows == PatchPillows::kEachPatch; }),
+                retries.end());
+  const auto plain = GenerateMesh(m, without, {});
+  const auto pillowed = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  ASSERT_TRUE(pillowed.ok()) << pillowed.error().message;
+  auto widest_gap = [&](const HexMesh& mesh) {
+    return std::max(LargestRimGap(mesh, c, 0.0), LargestRimGap(mesh, c, c.axis.norm()));
+  };
+  EXPECT_FALSE(plain->fit.features_held);
+  EXPECT_GT(plain->fit.feature_nodes_released, 0u);
+  EXPECT_TRUE(pillowed->fit.features_held);
+  EXPECT_EQ(pillowed->fit.feature_nodes_released, 0u);
+  EXPECT_LT(widest_gap(pillowed->mesh), widest_gap(plain->mesh));
+  EXPECT_LE(widest_gap(pillowed->mesh), 1.5 * 1.34);
+  EXPECT_EQ(testing::CheckConformity(pillowed->mesh, m.domain.box), "");
+  double worst = 1.0;
+  EXPECT_EQ(Inverted(pillowed->mesh, &worst), 0u) << "worst " << worst;
+  EXPECT_GE(worst, 0.3);
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(pillowed->mesh).at(2), exact, 0.005 * exact);
+  EXPECT_LE(FarthestInterfaceNode(pillowed->mesh, c), 0.01);
+}
+
+// The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
+// holding every rim node on the rims leaves hexes below the bar; letting go of only the rim nodes of those hexes (kReleaseWherePoor)
 // reaches it with few nodes let go, and leaves the rims covered better than letting every
 // rim node go (kFree). Rim gaps are measured here, from the mesh, apart from the figures.
 TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
@@ -611,6 +652,7 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
     GenerateOptions o;
     o.fit.feature_nodes = f;
     o.fit.retries.clear();
+    o.fit.patch_pillows = PatchPillows::kNone;  // (with them, every node is held: above)
     auto out = GenerateMesh(m, o, {});
     EXPECT_TRUE(out.ok()) << out.error().message;
     return out;

@@ -1380,9 +1380,11 @@ def check_fit(d, where, spec, out, stats, fails, log, iface, has, edges):
     P, H = d.points, d.hexes
     N = len(P)
     max_distance_relative = 0.0
+    smallest_size = 0.0
     idx = np.flatnonzero(iface)
     if spec.surfaces and len(idx):
         size = node_local_size(P, H, N, edges)[idx]
+        smallest_size = float(size.min())
         Q = P[idx]
         best = np.full(len(idx), np.inf)
         measured = np.zeros(len(idx), dtype=bool)
@@ -1419,12 +1421,16 @@ def check_fit(d, where, spec, out, stats, fails, log, iface, has, edges):
                     f"material {m} {d.material_names.get(m, '')!r}: volume {mine!r} differs from the exact "
                     f"{exact!r} by {err:+.4%} (limit {spec.max_volume_error:.3%})")
     if stats is not None:
-        compare_fit_stats(where, stats, spec, max_distance_relative, out, fails)
+        compare_fit_stats(where, stats, spec, max_distance_relative, smallest_size, out, fails)
 
 
-def compare_fit_stats(where, stats, spec, max_distance_relative, out, fails):
+def compare_fit_stats(where, stats, spec, max_distance_relative, smallest_size, out, fails):
     """The report's fit block against the recomputation from the file (max_distance_relative:
-    the recomputed largest interface-node distance relative to the local size)."""
+    the recomputed largest interface-node distance relative to the local size, smallest_size
+    the smallest local size of an interface node here). The report measures the distance to
+    the tessellated surface and gives the tessellation's own deviation from the analytic one
+    apart (max_tessellation_deviation); this recomputation measures to the analytic surface,
+    so the two may differ by that deviation over a node's local size besides the tolerance."""
     fit = stats.get("fit")
     if fit is None:
         fails.add(where, "the stats have no 'fit' block")
@@ -1433,9 +1439,12 @@ def compare_fit_stats(where, stats, spec, max_distance_relative, out, fails):
     if spec.surfaces:
         fails.check(theirs <= spec.max_distance_relative, where,
                     f"stats fit.max_distance_relative {theirs!r} > {spec.max_distance_relative}")
-        fails.check(abs(theirs - max_distance_relative) <= spec.stats_distance_tolerance, where,
+        chords = float(field(fit, "max_tessellation_deviation", 0.0))
+        tolerance = spec.stats_distance_tolerance + (chords / smallest_size if smallest_size > 0 else 0.0)
+        fails.check(abs(theirs - max_distance_relative) <= tolerance, where,
                     f"stats fit.max_distance_relative {theirs!r} != recomputed {max_distance_relative!r} "
-                    f"(tolerance {spec.stats_distance_tolerance})")
+                    f"(tolerance {tolerance:.4g}: {spec.stats_distance_tolerance} and the tessellation's "
+                    f"deviation {chords:.3g} over the smallest local size {smallest_size:.4g})")
     vols = field(fit, "volumes", []) or []
     seen = set()
     for v in vols:
