@@ -19,7 +19,7 @@ void Fitter::PlacePillowCopies(std::size_t hexes_before, std::size_t nodes_befor
     // mean centroid of its hexes. PadSide's offset along the sheet's normals folds the pillow
     // hexes at the slab's corners, where the normals span more than a half space. (On the
     // nine cylinders of bench/tilted_cylinders.py, the corners moved as their neighbouring
-    // copies do instead: case 5 kept its rims only with every rim node free.)
+    // copies do instead: case 5 kept 50 of its 72 rim nodes off the rims.)
     Eigen::Vector3d along = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
     int edges = 0, hexes = 0;
     for (const std::uint32_t* it = inc.begin(c); it != inc.end(c); ++it) {
