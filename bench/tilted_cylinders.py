@@ -19,6 +19,10 @@ gives the worst minimum. Exit status 0 when no case has an inverted hex, 1 other
     --along-z --random N --seed S
                           N cylinders along random coordinate axes in the 40^3 box, many with
                           a cap outside the bubble (where the 27-tree grades)
+    --on-side [--random N] [--seed S]
+                          N (default 30) cylinders along random coordinate axes in the 40^3
+                          box with a cap on a domain side (one in five through the box, both
+                          caps on sides), where the bubble ends short of the side
 """
 import argparse
 import contextlib
@@ -87,6 +91,23 @@ def random_axis_cases(n, seed):
     return out
 
 
+def on_side_cases(n, seed):
+    """n cylinders along a random coordinate axis of the 40^3 box of --along-z with a cap on
+    a random domain side: radius 3-10, length 10-35 (one in five 40: through the box, both
+    caps on sides), the axis line within 4 of the box's centre line, rounded to 0.01."""
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        k, high = rng.randrange(3), rng.random() < 0.5
+        length = 40.0 if rng.random() < 0.2 else round(rng.uniform(10, 35), 2)
+        r = round(rng.uniform(3, 10), 2)
+        base = [round(rng.uniform(-4, 4), 2) for _ in range(3)]
+        base[k] = 20.0 if high else -20.0
+        axis = tuple((-length if high else length) if j == k else 0 for j in range(3))
+        out.append((20, (0, 0, 0), 16, 1.5, tuple(base), axis, r))
+    return out
+
+
 def pt(p):
     return {"x": p[0], "y": p[1], "z": p[2]}
 
@@ -120,6 +141,9 @@ def main():
     ap.add_argument("--along-z", action="store_true",
                     help="the 35 cylinders along z instead (radii 3-10, five offsets; the 2.5D method); "
                          "with --random N: N cylinders along random coordinate axes (radius 3-10, length 10-30)")
+    ap.add_argument("--on-side", action="store_true",
+                    help="cylinders along random coordinate axes with a cap on a domain side instead "
+                         "(--random N, default 30; the 2.5D method)")
     ap.add_argument("--curvature", type=float, default=0.0,
                     help="density.curvatureSize of the requests (default 0: the bubbles alone)")
     ap.add_argument("--rims", action="store_true",
@@ -129,6 +153,8 @@ def main():
     cases = CASES if a.random is None else random_cases(a.random, a.seed)
     if a.along_z:
         cases = ALONG_Z if a.random is None else random_axis_cases(a.random, a.seed)
+    if a.on_side:
+        cases = on_side_cases(30 if a.random is None else a.random, a.seed)
     total, worst = 0, 1.0
     with tempfile.TemporaryDirectory() as tmp:
         for i, case in enumerate(cases):

@@ -58,6 +58,7 @@ v1::QualityReport QualityToProto(const QualityReport& quality, const std::string
   pr->set_leaves(U32(refinement.leaves));
   for (std::uint64_t n : refinement.leaves_per_level) pr->add_leaves_per_level(U32(n));
   pr->set_closure_refinements(U32(refinement.closure_refinements));
+  pr->set_cap_side_refinements(U32(refinement.cap_side_refinements));
   return out;
 }
 

@@ -6,6 +6,7 @@ add_library(hexmesh_core
   check_surface.cpp
   curvature_sizing.cpp
   exact_volumes.cpp
+  extrusion.cpp
   fit_boundaries.cpp
   fit_extruded.cpp
   fit_pillows.cpp

@@ -25,7 +25,7 @@ Result<FitFigures> Fitter::Run() {
   if (auto s = Label(); !s) return s.error();
   extrusion_.assign(solids_.by_body.size(), std::nullopt);
   for (std::size_t b = 0; b < solids_.by_body.size(); ++b)
-    if (const PreparedSolid* solid = solids_.by_body[b].get()) extrusion_[b] = DetectExtrusion(*solid->index, 0.5);
+    if (const PreparedSolid* solid = solids_.by_body[b].get()) extrusion_[b] = DetectExtrusion(*solid->index);
   // The solids, in body order: extruded ones in 2.5D, the others in 3D afterwards.
   std::vector<int> general, extruded;
   for (std::size_t b = 0; b < solids_.by_body.size(); ++b) {
@@ -290,13 +290,11 @@ void Fitter::Measure(const Incidence& inc) {
 
 namespace hexmesh {
 
-using fit_detail::AllFacesOnExactPlanes;
-using fit_detail::DetectExtrusion;
 using fit_detail::Fitter;
 
 bool UsesGeneralMethod(const PreparedSolids& solids) {
   for (const auto& s : solids.by_body)
-    if (s && !AllFacesOnExactPlanes(*s) && !DetectExtrusion(*s->index, 0.5)) return true;
+    if (s && !AllFacesOnExactPlanes(*s) && !DetectExtrusion(*s->index)) return true;
   return false;
 }
 

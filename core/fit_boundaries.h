@@ -220,7 +220,7 @@ struct FitFigures {
   std::uint64_t hexes_unpinched = 0;     // 3D method: hexes that changed sides so no node pinches
   std::uint64_t interface_quads = 0;     // quads on solid surfaces (before padding)
   std::uint64_t interface_nodes = 0;     // nodes projected onto solid surfaces
-  std::uint64_t feature_nodes = 0;       // of them, kept on a planar face's rim or a plane line
+  std::uint64_t feature_nodes = 0;       // of them, kept on a planar face's rim, a plane line or an outline corner
   std::uint64_t padding_hexes = 0;       // hexes added by the padding layers
   // The largest distance of an interface node from its true surface, relative to the local
   // size (the mean length of the node's incident hex edges), and the same in length units.

@@ -89,7 +89,7 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
   std::sort(wall_nodes.begin(), wall_nodes.end());
   wall_nodes.erase(std::unique(wall_nodes.begin(), wall_nodes.end()), wall_nodes.end());
   std::vector<Eigen::Vector3d> target(wall_nodes.size());
-  std::vector<char> feature(wall_nodes.size(), 0);
+  std::vector<char> feature(wall_nodes.size(), 0), free_node(wall_nodes.size(), 0);
   const double tol = 1e-12 * (bounds.max - bounds.min).norm();
   detail::ParallelChunks(wall_nodes.size(), [&](int, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
@@ -98,15 +98,16 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
       Eigen::Vector3d rim = p;
       rim[a] = e.low;  // the walls' cross-section: the rim of the low cap
       const std::optional<SurfacePoint> on_rim = index.ClosestInPlane(rim, a, e.low);
-      if (on_rim && on_rim->distance <= tol) {  // on a wall already (a straight one)
-        target[i] = p;
-        continue;
-      }
       // Off the walls: the node keeps its domain sides and rectilinear interfaces, but not
       // the planes of the solid's own straight walls (it is not on them).
       NodeConstraint all = Constraints(inc, v, nullptr, false), con;
       for (int k = 0; k < all.count; ++k)
         if (all.axis[k] != a) con.Add(all.axis[k], all.coord[k]);
+      free_node[i] = con.count == 0;
+      if (on_rim && on_rim->distance <= tol) {  // on a wall already (a straight one)
+        target[i] = p;
+        continue;
+      }
       std::optional<SurfacePoint> sp;
       if (con.count == 0) sp = on_rim;
       else if (con.count == 1) sp = index.ClosestOnLine(rim, a, e.low, con.axis[0], con.coord[0]);
@@ -120,6 +121,7 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
       feature[i] = (p[a] == e.low || p[a] == e.high) && q != p;
     }
   });
+  SnapToOutlineCorners(body, a, wall_nodes, free_node, &target);
   for (std::size_t i = 0; i < wall_nodes.size(); ++i) {
     const std::uint32_t v = wall_nodes[i];
     // Past the caps the move tapers off: the full way on the cap planes (their rims stay
@@ -143,6 +145,49 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
     PadSide(inc, out_side, [&](std::uint32_t h) { return h < n && !in_k[h]; });
     depth_fraction_ = 0.0;
   }
+}
+
+void Fitter::SnapToOutlineCorners(int body, int axis, const std::vector<std::uint32_t>& wall_nodes,
+                                  const std::vector<char>& free_node, std::vector<Eigen::Vector3d>* target) {
+  // The corners: the surface's sharp edges parallel to the axis, as points of the outline.
+  const TriangleSurface& surface = SolidOf(body)->index->surface();
+  const Box& bounds = SolidOf(body)->index->bounds();
+  const double tol = 1e-9 * (bounds.max - bounds.min).norm();
+  std::vector<Eigen::Vector3d> corners;
+  for (const SurfaceFeatures::Edge& e : FeaturesOf(body).sharp) {
+    Eigen::Vector3d d = surface.vertex(e.a) - surface.vertex(e.b);
+    d[axis] = 0.0;
+    if (d.norm() > tol) continue;  // a cap's rim, or no edge along the axis
+    Eigen::Vector3d c = surface.vertex(e.a);
+    c[axis] = 0.0;
+    bool known = false;
+    for (const Eigen::Vector3d& k : corners) known = known || (k - c).norm() <= tol;
+    if (!known) corners.push_back(c);
+  }
+  if (corners.empty()) return;
+  // Per cross-section plane, the free wall node nearest each corner (within its local size;
+  // the plane's nodes are those at one coordinate along the axis: the lattice's).
+  std::map<double, std::vector<std::size_t>> planes;
+  for (std::size_t i = 0; i < wall_nodes.size(); ++i)
+    if (free_node[i]) planes[(*target)[i][axis]].push_back(i);
+  std::vector<char> taken(wall_nodes.size(), 0);
+  for (const auto& [level, members] : planes)
+    for (Eigen::Vector3d c : corners) {
+      c[axis] = level;
+      std::size_t best = wall_nodes.size();
+      double best_d = std::numeric_limits<double>::infinity();
+      for (std::size_t i : members) {
+        const double d = ((*target)[i] - c).norm();
+        if (!taken[i] && d < best_d) {
+          best = i;
+          best_d = d;
+        }
+      }
+      if (best == wall_nodes.size() || best_d > LocalSize(wall_nodes[best])) continue;
+      (*target)[best] = c;
+      taken[best] = 1;
+      ++fig_.feature_nodes;
+    }
 }
 
 }  // namespace hexmesh::fit_detail

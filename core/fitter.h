@@ -25,6 +25,7 @@
 #include <Eigen/Geometry>
 
 #include "core/body_geometry.h"
+#include "core/extrusion.h"
 #include "core/hex_numbering.h"
 #include "core/parallel.h"
 #include "core/quality.h"
@@ -158,50 +159,6 @@ struct NodeConstraint {
     }
   }
 };
-
-// A solid whose surface is a prism along `axis` (caps at low and high, walls parallel to the
-// axis within the tolerance): fitted in 2.5D, see ExtrudedSheet.
-struct Extrusion {
-  int axis = 2;
-  double low = 0.0, high = 0.0;
-};
-
-inline std::optional<Extrusion> DetectExtrusion(const SolidIndex& index, double tolerance_deg) {
-  const TriangleSurface& s = index.surface();
-  const Box& b = index.bounds();
-  const double sin_tol = std::sin(tolerance_deg * 3.14159265358979323846 / 180.0);
-  for (int a = 0; a < 3; ++a) {
-    const double lo = b.min[a], hi = b.max[a];
-    bool ok = true;
-    for (std::size_t t = 0; t < s.triangle_count() && ok; ++t) {
-      const Eigen::Vector3d p0 = s.vertex(s.triangles[3 * t]), p1 = s.vertex(s.triangles[3 * t + 1]),
-                            p2 = s.vertex(s.triangles[3 * t + 2]);
-      if ((p0[a] == lo && p1[a] == lo && p2[a] == lo) || (p0[a] == hi && p1[a] == hi && p2[a] == hi)) continue;
-      const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
-      ok = std::abs(n[a]) <= sin_tol * n.norm();
-    }
-    if (ok) return Extrusion{a, lo, hi};
-  }
-  return std::nullopt;
-}
-
-// True when every triangle lies in one of the solid's exact axis face planes: the solid is
-// rectilinear after all (a box from an STL file) and labelling alone meshes it exactly.
-inline bool AllFacesOnExactPlanes(const PreparedSolid& solid) {
-  const TriangleSurface& s = solid.index->surface();
-  for (std::size_t t = 0; t < s.triangle_count(); ++t) {
-    bool on = false;
-    for (const AxisFacePlane& p : solid.face_planes) {
-      if (!p.exact) continue;
-      on = s.vertices[3 * s.triangles[3 * t] + p.axis] == p.coordinate &&
-           s.vertices[3 * s.triangles[3 * t + 1] + p.axis] == p.coordinate &&
-           s.vertices[3 * s.triangles[3 * t + 2] + p.axis] == p.coordinate;
-      if (on) break;
-    }
-    if (!on) return false;
-  }
-  return true;
-}
 
 // Sharp features of a solid's surface for the 3D method: patches are the triangles joined
 // across edges whose normals differ by less than kSharpAngleDeg (the dihedral angle
@@ -363,11 +320,20 @@ class Fitter {
   // cap plane: the rim (a feature edge) is kept, and no hex has two faces on the walls.
   void ExtrudedSheet(int body, const Extrusion& e);
 
+  // The 2.5D sheet's wall nodes at the outline's corners (the walls' sharp edges along the
+  // axis): in each cross-section plane, the free wall node (no domain side or rectilinear
+  // interface to keep) whose target lies nearest a corner, within its local size, takes the
+  // corner as its target. Projected alone, the nodes on the two walls beside a corner that
+  // is on no DRM plane cut it off (a slanted quadrilateral prism lost 1.2 % of its volume).
+  void SnapToOutlineCorners(int body, int axis, const std::vector<std::uint32_t>& wall_nodes,
+                            const std::vector<char>& free_node, std::vector<Eigen::Vector3d>* target);
+
   // A padding layer on one side of a sheet: `faces` (hex, local face) are the sheet's faces
   // seen from that side, `side(h)` tells whether hex h is on it. The nodes of the faces get a
   // copy each, which the side's hexes use from now on, and every face becomes a hex between
   // the copies and the original nodes (which stay with the other side). The copies are set
   // off the sheet into the side by padding_offset times the local size.
+  static constexpr double kFlatDepth = 1e-3;  // of the offset: a hex this thin at a node is flat there
   template <class SidePredicate>
   void PadSide(const Incidence& inc, const std::vector<std::pair<std::uint32_t, int>>& faces, SidePredicate side) {
     if (faces.empty()) return;
@@ -464,7 +430,10 @@ class Fitter {
           // The 2.5D sheet's copies also stay within depth_fraction_ of each of the group's
           // hexes' depth along the offset (the farthest of its edge ends at the node): in a
           // cell thinner than the offset (a cap a fraction of a cell from a domain side) the
-          // copy would land past the cell's far side.
+          // copy would land past the cell's far side. A hex already flat at the node (its
+          // three edges there on the wall: two faces of the staircase's corner projected onto
+          // one straight wall) sets no limit: its depth is round-off, and the padding is what
+          // gives it back its volume (a slanted prism's walls kept such hexes flat).
           double dg = delta;
           if (depth_fraction_ > 0)
             for (std::size_t i = 0; i < hs.size(); ++i) {
@@ -472,7 +441,7 @@ class Fitter {
               const std::uint32_t* hv = &mesh_.hexes[8 * hs[i]];
               double depth = 0.0;
               for (int k : hex::kCornerFrame[CornerOf(hv, v)]) depth = std::max(depth, (s - Pos(mesh_.xyz, hv[k])).dot(nrm));
-              if (depth > 0) dg = std::min(dg, depth_fraction_ * depth);
+              if (depth > kFlatDepth * delta) dg = std::min(dg, depth_fraction_ * depth);
             }
           const double d = (o - s).dot(nrm);
           pos = d <= -dg ? o : Eigen::Vector3d(s - dg * nrm);

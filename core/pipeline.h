@@ -86,9 +86,23 @@ enum class BalanceRule {
   kVertex,  // leaves that share any point differ by at most one level (needed by templates)
 };
 
+// Extruded solids (core/extrusion.h) with a cap on a domain side. The 2.5D fit moves their
+// wall nodes within cross-section planes and holds those on the side in the side's plane; a
+// transition template in a leaf at the side (the lattice graded along the axis there, where
+// the bubbles end short of the side) puts a coarse face on the side and finer cross-sections
+// just inside, and its wall quads between a node held on the side's rim and nodes of the next
+// cross-section at other angles are slivers no placement makes valid (a cylinder along x
+// from the side x = -20 of a 40^3 box at bubble size 1.5 kept 2 inverted hexes, min -0.33).
+enum class CapsOnSides {
+  kUngraded,   // leaves on the side within the solid's footprint are split until none has a
+               // transition template (finer cells touching it); the grading moves inward (default)
+  kAsPlanned,  // no refinement of its own
+};
+
 struct RefineOptions {
   int max_level = 6;  // deepest 27-tree level below a base cell (size / 3^level)
   BalanceRule balance = BalanceRule::kVertex;
+  CapsOnSides caps_on_sides = CapsOnSides::kUngraded;
 };
 
 // Steps 3-4: the base grid and the balanced, template-closed 27-tree. Opaque to callers.
@@ -104,6 +118,7 @@ struct RefinementFigures {
   std::vector<std::uint64_t> leaves_per_level;
   std::uint64_t estimated_hexes = 0;  // exact count BuildMesh will make
   std::uint64_t closure_refinements = 0;  // leaves split only to make template patterns legal
+  std::uint64_t cap_side_refinements = 0;  // leaves split by CapsOnSides::kUngraded
 };
 
 struct PlannedRefinement {

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "core/bubbles.h"
+#include "core/extrusion.h"
 #include "core/format.h"
 #include "core/hex_numbering.h"
 #include "core/refinement_plan.h"
@@ -39,6 +40,30 @@ Error OverBudget(std::uint64_t at_least, std::uint64_t budget, const char* when)
   return ResourceExhausted("the mesh would have at least " + std::to_string(at_least) +
                            " hexes (" + when + "), more than the budget of " + std::to_string(budget) +
                            " (density.maxElements or the server's cap); coarsen the bubbles or raise the budget");
+}
+
+// The part of a domain side an extruded solid's cap lies on: the side x[axis] = min (high
+// false) or max (high true), within the solid's bounds on the other two axes.
+struct CapOnSide {
+  int axis = 0;
+  bool high = false;
+  Eigen::Vector3d lo, hi;  // the solid's bounds (the axis's own coordinate unused)
+};
+
+// The caps of extruded solids that lie on a domain side (within 1e-9 of the domain's
+// extent: the tessellation's cap vertices sit on the cap plane itself).
+std::vector<CapOnSide> CapsOnDomainSides(const PreparedSolids& solids, const Box& domain) {
+  std::vector<CapOnSide> out;
+  const double tol = 1e-9 * (domain.max - domain.min).maxCoeff();
+  for (const auto& solid : solids.by_body) {
+    if (!solid || AllFacesOnExactPlanes(*solid)) continue;
+    const std::optional<Extrusion> e = DetectExtrusion(*solid->index);
+    if (!e) continue;
+    const Box& b = solid->index->bounds();
+    if (std::abs(e->low - domain.min[e->axis]) <= tol) out.push_back({e->axis, false, b.min, b.max});
+    if (std::abs(e->high - domain.max[e->axis]) <= tol) out.push_back({e->axis, true, b.min, b.max});
+  }
+  return out;
 }
 
 class Refiner {
@@ -155,6 +180,33 @@ class Refiner {
     return splits;
   }
 
+  // CapsOnSides::kUngraded: splits the leaves that touch the cap's side within its footprint
+  // and have a transition template (a corner mark); returns how many, or nullopt (error_
+  // set) when the leaves would exceed the budget.
+  std::optional<std::uint64_t> SplitTransitionsOnSide(const CapOnSide& cap,
+                                                      std::vector<std::vector<std::uint64_t>>& work) {
+    const auto& n = plan_.grid.n;
+    const int a = cap.axis;
+    std::array<int, 3> c0{0, 0, 0}, c1{n[0] - 1, n[1] - 1, n[2] - 1};
+    c0[a] = c1[a] = cap.high ? n[a] - 1 : 0;
+    std::vector<std::pair<int, std::uint64_t>> to_split;
+    for (int k = c0[2]; k <= c1[2]; ++k)
+      for (int j = c0[1]; j <= c1[1]; ++j)
+        for (int i = c0[0]; i <= c1[0]; ++i) CollectTransitionsOnSide(cap, 0, i, j, k, &to_split);
+    std::uint64_t splits = 0;
+    for (const auto& [level, key] : to_split)
+      if (SplitCell(level, key)) {
+        work[level].push_back(key);
+        ++splits;
+      }
+    side_splits_ += splits;
+    if (leaves_ + 26 * side_splits_ > budget_) {
+      Fail(OverBudget(leaves_ + 26 * side_splits_, budget_, "counted while refining at caps on domain sides"));
+      return std::nullopt;
+    }
+    return splits;
+  }
+
   // Exact hex count of the closed tree: the sum of its leaves' template sizes.
   std::uint64_t CountHexes() const {
     std::uint64_t count = 0;
@@ -198,6 +250,27 @@ class Refiner {
     if ((kind == TemplateKind::kVertex || kind == TemplateKind::kEdge || kind == TemplateKind::kFace) &&
         TemplateBreaksBubble(mask, level, i, j, k))
       to_split->emplace_back(level, plan_.CellKey(i, j, k));
+  }
+
+  // The leaves below cell (level, i, j, k) that touch the cap's side and meet its footprint,
+  // where their template is a transition.
+  void CollectTransitionsOnSide(const CapOnSide& cap, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
+                                std::vector<std::pair<int, std::uint64_t>>* out) const {
+    Eigen::Vector3d lo, hi;
+    CellBox(plan_, level, i, j, k, &lo, &hi);
+    const double tol = 1e-9 * (hi - lo).maxCoeff();
+    for (int b = 0; b < 3; ++b)
+      if (b != cap.axis && (lo[b] > cap.hi[b] + tol || hi[b] < cap.lo[b] - tol)) return;
+    if (plan_.IsSplit(level, i, j, k)) {
+      const int side = cap.high ? 2 : 0;  // the children touching the side
+      for (int c = 0; c < 27; ++c) {
+        const int d[3] = {c % 3, (c / 3) % 3, c / 9};
+        if (d[cap.axis] != side) continue;
+        CollectTransitionsOnSide(cap, level + 1, 3 * i + d[0], 3 * j + d[1], 3 * k + d[2], out);
+      }
+      return;
+    }
+    if (LeafCornerMask(plan_, level, i, j, k) != 0) out->emplace_back(level, plan_.CellKey(i, j, k));
   }
 
   bool Fail(Error e) {
@@ -352,6 +425,7 @@ class Refiner {
   std::uint64_t budget_;
   const RunContext& ctx_;
   std::uint64_t leaves_ = 0;
+  std::uint64_t side_splits_ = 0;  // SplitTransitionsOnSide's, each adding 26 leaves
   std::vector<std::pair<int, std::uint64_t>> fresh_;
   std::optional<Error> error_;
   // The bubble grid (IndexBubbles).
@@ -491,13 +565,35 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
   std::vector<std::vector<std::uint64_t>> work(std::max(levels, 1));
   for (int l = 0; l < levels; ++l) work[l] = plan->split_keys[l];
   refiner.Balance(work);
-  for (int pass = 0;; ++pass) {
-    if (ctx.cancelled()) return Cancelled("cancelled during refinement");
-    ctx.report("refine", std::min(0.95, 0.5 + 0.05 * pass), "closing template patterns");
-    const std::uint64_t splits = refiner.ClosurePass(work, pass == 0);
-    if (splits == 0) break;
-    fig.closure_refinements += splits;
-    refiner.Balance(work);
+  int pass = 0;
+  auto close = [&]() -> Status {
+    for (;; ++pass) {
+      if (ctx.cancelled()) return Cancelled("cancelled during refinement");
+      ctx.report("refine", std::min(0.95, 0.5 + 0.05 * pass), "closing template patterns");
+      const std::uint64_t splits = refiner.ClosurePass(work, pass == 0);
+      if (splits == 0) return {};
+      fig.closure_refinements += splits;
+      refiner.Balance(work);
+    }
+  };
+  if (Status s = close(); !s) return s.error();
+  if (options.caps_on_sides == CapsOnSides::kUngraded) {
+    // Until no leaf at such a cap has a transition: each round's splits, balanced and closed,
+    // can mark the leaves beside them (the grading moves out of the side's footprint, or
+    // inward along the axis).
+    const std::vector<CapOnSide> caps = CapsOnDomainSides(recognition.solids, model.domain.box);
+    for (bool again = !caps.empty(); again;) {
+      again = false;
+      for (const CapOnSide& cap : caps) {
+        const std::optional<std::uint64_t> splits = refiner.SplitTransitionsOnSide(cap, work);
+        if (!splits) return refiner.error();
+        fig.cap_side_refinements += *splits;
+        again = again || *splits > 0;
+      }
+      if (!again) break;
+      refiner.Balance(work);
+      if (Status s = close(); !s) return s.error();
+    }
   }
   const std::uint64_t hexes = refiner.CountHexes();
   if (hexes > budget) return OverBudget(hexes, budget, "counted exactly from the refinement plan, before meshing");

@@ -596,6 +596,7 @@ TEST(QualityToProto, CopiesEveryFigureAndPrintsSnakeCaseNumbers) {
   ref.leaves = 8;
   ref.leaves_per_level = {8};
   ref.closure_refinements = 0;
+  ref.cap_side_refinements = 3;
   LostVolume lost{"coil", 1, 100.0, 99.0};
 
   const v1::QualityReport p = QualityToProto(q, "cube", {lost}, ref);
@@ -618,6 +619,7 @@ TEST(QualityToProto, CopiesEveryFigureAndPrintsSnakeCaseNumbers) {
   EXPECT_EQ(p.lost_volume(0).drm_volume(), 99.0);
   ASSERT_EQ(p.refinement().base_cells_size(), 3);
   EXPECT_EQ(p.refinement().leaves(), 8u);
+  EXPECT_EQ(p.refinement().cap_side_refinements(), 3u);
 
   const std::string json = ToJson(p, JsonNames::kProtoNames);
   for (const char* key : {"\"boundary_quads\": 24", "\"inner_nodes\": 1", "\"eps_t\": 0", "\"below_0_2\": 0",

@@ -204,6 +204,45 @@ std::vector<FitCase> Cases() {
                    0.3});
   }
   {
+    // A prism with a slanted quadrilateral outline (no edge on an axis, so none of its
+    // corners on a DRM plane) through the box, both caps on domain sides: the 2.5D method's
+    // wall nodes nearest the corners go onto them (projected alone they cut the corners off:
+    // -1.2 % of the volume), the padding copies of hexes flat at a node on a straight wall
+    // are set off (they stayed on the wall, and the hexes flat), and the lattice at the
+    // sides has no transition within the footprint (CapsOnSides).
+    const std::vector<Eigen::Vector2d> quad = {{-6.7, -4.3}, {6.3, -2.3}, {4.3, 6.7}, {-4.7, 4.7}};  // counter-clockwise
+    double area = 0;
+    for (std::size_t i = 0; i < quad.size(); ++i) {
+      const Eigen::Vector2d& a = quad[i];
+      const Eigen::Vector2d& b = quad[(i + 1) % quad.size()];
+      area += 0.5 * (a.x() * b.y() - a.y() * b.x());
+    }
+    out.push_back({"slanted_quadrilateral_prism",
+                   [quad] {
+                     Model m = Domain(-20, 20, 4);
+                     m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+                     Prism p;
+                     p.axis = Axis::kZ;
+                     p.low = -20;
+                     p.high = 20;
+                     p.outline = quad;
+                     m.bodies.push_back({"iron", 2, p});
+                     return m;
+                   },
+                   2, area * 40,
+                   [quad](const Eigen::Vector3d& p) {
+                     // Convex: the largest signed distance to the side lines (outward positive).
+                     double inside = -1e300;
+                     for (std::size_t i = 0; i < quad.size(); ++i) {
+                       const Eigen::Vector2d a = quad[i], d = (quad[(i + 1) % quad.size()] - a).normalized();
+                       const Eigen::Vector2d q(p.x() - a.x(), p.y() - a.y());
+                       inside = std::max(inside, -(d.x() * q.y() - d.y() * q.x()));
+                     }
+                     return std::abs(inside);  // only used on nodes near the walls
+                   },
+                   0.3});
+  }
+  {
     // A closed triangle surface that is no extrusion (the general 3D fitting): a sphere-like
     // icosphere of 1280 triangles. Its true surface is the triangles themselves.
     const SurfaceSolid ball = Icosphere({0.5, -0.3, 0.2}, 11, 3, false);
@@ -302,6 +341,31 @@ TEST_P(FitBoundariesCase, MeetsTheIssueBars) {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, FitBoundariesCase, ::testing::ValuesIn(Cases()),
                          [](const ::testing::TestParamInfo<FitCase>& i) { return std::string(i.param.name); });
+
+// The slanted quadrilateral prism of Cases(): with its corners kept, its walls are planes
+// through wall nodes, so its volume is exact up to round-off (a cut corner loses volume),
+// and every corner line carries nodes all along the prism.
+TEST(FitBoundaries, TheCornersOfAnExtrusionsOutlineAreKept) {
+  const std::vector<FitCase> cases = Cases();
+  const auto it = std::find_if(cases.begin(), cases.end(),
+                               [](const FitCase& c) { return std::string(c.name) == "slanted_quadrilateral_prism"; });
+  ASSERT_NE(it, cases.end());
+  const Model m = it->model();
+  const auto r = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(testing::MeshMaterialVolumes(r->mesh).at(2), it->exact_volume, 1e-9 * it->exact_volume);
+  EXPECT_FALSE(r->fit.extruded_untangled);  // the first fit is valid
+  const Prism& p = std::get<Prism>(m.bodies[0].shape);
+  for (const Eigen::Vector2d& corner : p.outline) {
+    std::set<double> levels;
+    for (std::size_t v = 0; v < r->mesh.node_count(); ++v) {
+      const Eigen::Vector3d q = r->mesh.node(v);
+      if (std::hypot(q.x() - corner.x(), q.y() - corner.y()) < 1e-9) levels.insert(q.z());
+    }
+    EXPECT_GE(levels.size(), 30u) << corner.transpose();  // 40 long, cells of 4/3 and less
+    EXPECT_TRUE(levels.count(-20.0) && levels.count(20.0)) << corner.transpose();  // on both caps
+  }
+}
 
 TEST(FitBoundaries, RectilinearModelsAreLeftBitIdentical) {
   const Model m = testing::ECoreModel(false);
@@ -755,17 +819,20 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
 }
 
 // A cylinder along z from the domain side z = -20 (outside the bubble, where the 27-tree
-// grades on stretched base cells) to z = 5: the first fit leaves hexes inverted next to the
-// side; the second fit's untangling slides the wall nodes along the wall and leaves none,
-// with every wall node still on the wall. (Its volume is 1.1 % short at this size: the wall's
+// grades on stretched base cells) to z = 5, with the lattice graded at the side as the
+// bubbles plan it (CapsOnSides::kAsPlanned; by default the side gets no transition, and the
+// first fit leaves nothing inverted): the first fit leaves hexes inverted next to the side;
+// the second fit's untangling slides the wall nodes along the wall and leaves none, with
+// every wall node still on the wall. (Its volume is 1.1 % short at this size: the wall's
 // chords in the coarse cells near the side; the 0.5 % bar needs curvatureSize there.)
 TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
   const Cylinder c = MakeCylinder({0.3, 0.2, -20}, {0, 0, 25}, 5.09);
   Model m = CylinderInSmallBubble(c);
-  GenerateOptions no_refit;
+  GenerateOptions no_refit, with_refit;
+  no_refit.refine.caps_on_sides = with_refit.refine.caps_on_sides = CapsOnSides::kAsPlanned;
   no_refit.extruded_refit = ExtrudedRefit::kOff;
   const auto once = GenerateMesh(m, no_refit, {});
-  const auto refit = GenerateMesh(m, {}, {});
+  const auto refit = GenerateMesh(m, with_refit, {});
   ASSERT_TRUE(once.ok()) << once.error().message;
   ASSERT_TRUE(refit.ok()) << refit.error().message;
   double worst_once = 1.0, worst = 1.0;
@@ -777,6 +844,85 @@ TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
   EXPECT_LE(FarthestInterfaceNode(refit->mesh, c), 0.01);
   const double exact = kPi * c.radius * c.radius * c.axis.norm();
   EXPECT_NEAR(testing::MeshMaterialVolumes(refit->mesh).at(2), exact, 0.02 * exact);
+}
+
+// Cylinders along an axis (the 2.5D method) with a cap on a domain side, which the bubble
+// ends short of. As the bubbles plan it, the 27-tree grades along the axis in the leaves at
+// the side: a coarse face on the side and finer cross-sections just inside, and the wall
+// quads between nodes held on the side's rim and the next cross-section's nodes at other
+// angles are slivers, inverted even after the second fit. By default
+// (CapsOnSides::kUngraded) those leaves are refined until none is a transition template:
+// the hexes on the side within the footprint are axis-aligned boxes as built, no hex ends
+// inverted, none needs the second fit, and the bars are met (counted here, apart from the
+// report).
+TEST(FitBoundaries, ACapOnADomainSideGetsNoTransitionThere) {
+  struct Case {
+    Cylinder c;
+    bool graded_as_planned;  // kAsPlanned grades the side and leaves hexes inverted there
+  };
+  const std::vector<Case> cases = {
+      {MakeCylinder({-20, 0.52, -2.96}, {31.44, 0, 0}, 5.09), true},  // cap at x = -20 (the README's)
+      {MakeCylinder({0.44, 3.53, 20}, {0, 0, -22.03}, 5.55), true},   // cap at z = 20
+      {MakeCylinder({2.29, -20, 0.8}, {0, 40, 0}, 6.78), false},      // through the box, ungraded as planned
+  };
+  for (const Case& k : cases) {
+    const Model m = CylinderInSmallBubble(k.c);
+    const int axis = k.c.axis.x() != 0 ? 0 : (k.c.axis.y() != 0 ? 1 : 2);
+    // The built lattice: every hex with a node on a side a cap lies on, within the
+    // cylinder's footprint there, is an axis-aligned box.
+    const auto rec = RecognizeShapes(m, {}, {});
+    ASSERT_TRUE(rec.ok()) << rec.error().message;
+    const auto plan = PlanRefinement(m, *rec, {}, 0, {});
+    ASSERT_TRUE(plan.ok()) << plan.error().message;
+    EXPECT_EQ(plan->figures.cap_side_refinements > 0, k.graded_as_planned) << k.c.base.transpose();
+    const auto built = BuildMesh(m, *plan, {});
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    std::vector<double> sides;  // the coordinates of the sides with a cap on them
+    for (double cap : {k.c.base[axis], k.c.base[axis] + k.c.axis[axis]})
+      if (std::abs(std::abs(cap) - 20) < 1e-9) sides.push_back(cap);
+    ASSERT_FALSE(sides.empty());
+    std::size_t on_side = 0;
+    for (std::size_t h = 0; h < built->hex_count(); ++h) {
+      Eigen::Vector3d lo = built->node(built->hexes[8 * h]), hi = lo;
+      bool touches = false;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d p = built->node(built->hexes[8 * h + c]);
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+        for (double side : sides) touches = touches || std::abs(p[axis] - side) < 1e-9;
+      }
+      bool in_footprint = true;
+      for (int b = 0; b < 3; ++b)
+        if (b != axis) in_footprint = in_footprint && lo[b] <= k.c.base[b] + k.c.radius && hi[b] >= k.c.base[b] - k.c.radius;
+      if (!touches || !in_footprint) continue;
+      ++on_side;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d p = built->node(built->hexes[8 * h + c]);
+        for (int b = 0; b < 3; ++b)
+          ASSERT_TRUE(p[b] == lo[b] || p[b] == hi[b]) << k.c.base.transpose() << ": hex " << h << " is no box: " << lo.transpose() << " / " << hi.transpose();
+      }
+    }
+    EXPECT_GT(on_side, 0u);
+    GenerateOptions as_planned;
+    as_planned.refine.caps_on_sides = CapsOnSides::kAsPlanned;
+    const auto before = GenerateMesh(m, as_planned, {});
+    const auto after = GenerateMesh(m, {}, {});
+    ASSERT_TRUE(before.ok()) << before.error().message;
+    ASSERT_TRUE(after.ok()) << after.error().message;
+    double worst_before = 1.0, worst = 1.0;
+    if (k.graded_as_planned) {
+      EXPECT_GT(Inverted(before->mesh, &worst_before), 0u) << k.c.base.transpose();
+    }
+    EXPECT_EQ(Inverted(after->mesh, &worst), 0u) << k.c.base.transpose() << ": worst " << worst;
+    EXPECT_GE(worst, 0.3) << k.c.base.transpose();
+    EXPECT_FALSE(after->fit.extruded_untangled) << k.c.base.transpose();
+    EXPECT_EQ(testing::CheckConformity(after->mesh, m.domain.box), "");
+    EXPECT_LE(FarthestInterfaceNode(after->mesh, k.c), 0.01) << k.c.base.transpose();
+    // 0.5-0.9 % short: the wall's chords in the coarse cells outside the bubble (the 0.5 %
+    // bar needs curvatureSize there, as in the test above).
+    const double exact = kPi * k.c.radius * k.c.radius * k.c.axis.norm();
+    EXPECT_NEAR(testing::MeshMaterialVolumes(after->mesh).at(2), exact, 0.015 * exact) << k.c.base.transpose();
+  }
 }
 
 // A cylinder along x whose cap lies half a unit from the domain side, outside the bubble:
