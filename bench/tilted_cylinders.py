@@ -121,6 +121,18 @@ def model(case, curvature=0.0):
                         "maxElements": 2000000 if curvature == 0 else 20000000, "curvatureSize": curvature}}
 
 
+def run_hexmesh(hexmesh, model_dict, path, extra=()):
+    """Writes the model to path, runs `hexmesh mesh path --local -q --stats-json` and returns
+    (stats, None), or (None, the error) when hexmesh failed."""
+    stats = path[:-len(".json")] + ".stats.json"
+    json.dump(model_dict, open(path, "w"))
+    r = subprocess.run([hexmesh, "mesh", path, "--local", "-q", "--stats-json", stats] + list(extra),
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        return None, f"hexmesh exited {r.returncode}: {r.stderr.strip()[-500:]}"
+    return json.load(open(stats)), None
+
+
 def rims(msh, case):
     """' rim gaps G0 G1': the largest arc (length units) of each rim without an interface node."""
     sys.path.insert(0, os.path.join(ROOT, "tests", "fitting"))
@@ -160,15 +172,12 @@ def main():
         for i, case in enumerate(cases):
             if a.case is not None and i != a.case:
                 continue
-            path, stats = os.path.join(tmp, f"c{i}.json"), os.path.join(tmp, f"c{i}.stats.json")
-            json.dump(model(case, a.curvature), open(path, "w"))
             msh = os.path.join(tmp, f"c{i}.msh")
-            r = subprocess.run([a.hexmesh, "mesh", path, "--local", "-q", "--stats-json", stats] +
-                               (["-o", msh] if a.rims else []), capture_output=True, text=True)
-            if r.returncode != 0:
-                print(f"case {i}: hexmesh exited {r.returncode}: {r.stderr.strip()[-500:]}")
+            s, err = run_hexmesh(a.hexmesh, model(case, a.curvature), os.path.join(tmp, f"c{i}.json"),
+                                 ["-o", msh] if a.rims else [])
+            if err:
+                print(f"case {i}: {err}")
                 return 2
-            s = json.load(open(stats))
             fit, sj = s["fit"], s["scaled_jacobian"]
             iron = [v for v in fit["volumes"] if v["material"] == 2][0]
             inverted = sj.get("below_0", 0)

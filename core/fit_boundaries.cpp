@@ -46,8 +46,7 @@ Result<FitFigures> Fitter::Run() {
     std::vector<SheetFace> faces = FindSolidFaces(inc, general);
     fig_.interface_quads += faces.size();
     Project3D(inc, faces);
-    const bool pillows = options_.padding == PaddingLayers::kBothSides &&
-                         options_.patch_pillows == PatchPillows::kEachPatch;
+    const bool pillows = PillowsRun();
     std::vector<FaceKey> keys;
     if (pillows)
       for (const SheetFace& sf : faces) keys.push_back(FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face));

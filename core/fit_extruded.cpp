@@ -186,6 +186,7 @@ void Fitter::SnapToOutlineCorners(int body, int axis, const std::vector<std::uin
       if (best == wall_nodes.size() || best_d > LocalSize(wall_nodes[best])) continue;
       (*target)[best] = c;
       taken[best] = 1;
+      outline_corner_nodes_.insert(wall_nodes[best]);
       ++fig_.feature_nodes;
     }
 }

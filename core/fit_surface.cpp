@@ -299,7 +299,7 @@ void Fitter::SnapToFeatures(const std::vector<SheetFace>& faces, const std::vect
   // gives the middle corner two ring quads and a copy off the edge.)
   std::unordered_map<std::uint32_t, std::size_t> slot;
   for (std::size_t i = 0; i < nodes.size(); ++i) slot[nodes[i]] = i;
-  const bool pillows = options_.patch_pillows == PatchPillows::kEachPatch && options_.padding == PaddingLayers::kBothSides;
+  const bool pillows = PillowsRun();
   for (std::size_t i = 0; i < faces.size() && !pillows; ++i) {
     const int solid = solid_of_face_[i];
     if (!FeaturesOf(solid).any()) continue;

@@ -106,6 +106,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
     if (one) return Freedom::kFree;
     auto pr = projected_.find(v);
     if (pr == projected_.end() || !slides[pr->second]) return Freedom::kFixed;
+    if (outline_corner_nodes_.count(v)) return Freedom::kFixed;  // the 2.5D outline's corners are kept
     if (Constraints(inc, v, nullptr).count > 0) return Freedom::kFixed;
     // Only nodes of one solid's surface: every interface face at v is that solid's.
     for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)

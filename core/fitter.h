@@ -530,6 +530,12 @@ class Fitter {
   // must be closed or end on the domain box).
   void PadMaterials(const Incidence& inc, const std::vector<SheetFace>& solid_faces);
 
+  // Whether the 3D method's patches get pillows: PatchPillows::kEachPatch, and padding on
+  // (the pillows go around the padding hexes).
+  bool PillowsRun() const {
+    return options_.patch_pillows == PatchPillows::kEachPatch && options_.padding == PaddingLayers::kBothSides;
+  }
+
   // PatchPillows::kEachPatch, after the padding and its untangling: `keys` are the 3D
   // interface quads as projected (before the padding), face_patch_ their patches. Patch by
   // patch (but those on an exact axis plane), the padding hexes on both sides of the patch's
@@ -666,6 +672,7 @@ class Fitter {
   double depth_fraction_ = 0.0;  // PadSide's copies within this of their hexes' depth (0: no limit)
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
   std::unordered_set<std::uint32_t> released_;  // Untangle3D: nodes on sharp edges let go (kReleaseWherePoor)
+  std::unordered_set<std::uint32_t> outline_corner_nodes_;  // SnapToOutlineCorners': they stay when untangling
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
   std::vector<int> face_patch_;  // SnapToFeatures: per 3D solid face, its patch (-1: no sharp edges)
 };

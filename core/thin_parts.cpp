@@ -13,6 +13,14 @@
 
 namespace hexmesh {
 
+namespace {
+// Walls whose normals are more than 150 degrees apart face each other (cos 150 = -0.866): a
+// layer, or a wedge sharper than 30 degrees. (At 120 degrees a 56-degree corner of a
+// triangular prism counted as thin all the way to its edge and was refined to the tree's
+// deepest level along it: 1.9M hexes where 30k mesh it, and the 2.5D fit keeps the corner.)
+constexpr double kFacingCos = -0.8660254037844386;
+}  // namespace
+
 std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& solids, const ThinPartOptions& options) {
   std::vector<Bubble> out;
   const std::vector<Bubble> density = AllBubbles(model);
@@ -42,7 +50,7 @@ std::vector<Bubble> ThinPartBubbles(const Model& model, const PreparedSolids& so
         // Thin only between facing walls: where the probe leaves through a face at an angle
         // (near an edge of a wedge, a corner) the solid is not a thin layer.
         const double t = 0.5 * (lo + hi);
-        if (index.Closest(p - t * n).normal.dot(n) > -0.5) return probe;
+        if (index.Closest(p - t * n).normal.dot(n) > kFacingCos) return probe;
         return t;
       };
       auto for_samples = [&](double spacing, auto&& f) { detail::ForTriangleSamples(a, b, c, spacing, f); };

@@ -12,6 +12,7 @@ add_executable(hexmesh_core_tests
   recognize_shapes_test.cpp
   solid_index_test.cpp
   tessellate_test.cpp
+  thin_parts_test.cpp
   transition_templates_test.cpp
   validate_model_test.cpp
 )

@@ -69,6 +69,20 @@ Model Domain(double lo, double hi, double base_size) {
   return m;
 }
 
+// A Z prism of the outline from low to high in the 40^3 box of base size 4 with one bubble of
+// size 1.5 (the prisms of bench/extruded_prisms.py).
+Model ZPrismInSmallBubble(const std::vector<Eigen::Vector2d>& outline, double low, double high) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+  Prism p;
+  p.axis = Axis::kZ;
+  p.low = low;
+  p.high = high;
+  p.outline = outline;
+  m.bodies.push_back({"iron", 2, p});
+  return m;
+}
+
 // Mean length of the hex edges at every node.
 std::vector<double> LocalSizes(const HexMesh& mesh) {
   std::vector<double> sum(mesh.node_count(), 0.0);
@@ -218,17 +232,7 @@ std::vector<FitCase> Cases() {
       area += 0.5 * (a.x() * b.y() - a.y() * b.x());
     }
     out.push_back({"slanted_quadrilateral_prism",
-                   [quad] {
-                     Model m = Domain(-20, 20, 4);
-                     m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
-                     Prism p;
-                     p.axis = Axis::kZ;
-                     p.low = -20;
-                     p.high = 20;
-                     p.outline = quad;
-                     m.bodies.push_back({"iron", 2, p});
-                     return m;
-                   },
+                   [quad] { return ZPrismInSmallBubble(quad, -20, 20); },
                    2, area * 40,
                    [quad](const Eigen::Vector3d& p) {
                      // Convex: the largest signed distance to the side lines (outward positive).
@@ -342,28 +346,45 @@ TEST_P(FitBoundariesCase, MeetsTheIssueBars) {
 INSTANTIATE_TEST_SUITE_P(Shapes, FitBoundariesCase, ::testing::ValuesIn(Cases()),
                          [](const ::testing::TestParamInfo<FitCase>& i) { return std::string(i.param.name); });
 
-// The slanted quadrilateral prism of Cases(): with its corners kept, its walls are planes
-// through wall nodes, so its volume is exact up to round-off (a cut corner loses volume),
-// and every corner line carries nodes all along the prism.
+// Prisms whose outline corners lie on no DRM plane: the slanted quadrilateral of Cases()
+// (through the box) and a triangle with corners of 56 degrees (inside the box; it needs the
+// second fit, whose untangling keeps the corner nodes). With the corners kept their walls
+// are planes through wall nodes, so the volume is exact up to round-off (a cut corner loses
+// volume), every corner line carries nodes all along the prism, and no hex is inverted.
+// The triangle is no thin part (normals 124 degrees apart at its corners): it is meshed at
+// the bubble's size, not refined to the tree's deepest level along its edges (1.9M hexes).
 TEST(FitBoundaries, TheCornersOfAnExtrusionsOutlineAreKept) {
   const std::vector<FitCase> cases = Cases();
   const auto it = std::find_if(cases.begin(), cases.end(),
                                [](const FitCase& c) { return std::string(c.name) == "slanted_quadrilateral_prism"; });
   ASSERT_NE(it, cases.end());
-  const Model m = it->model();
-  const auto r = GenerateMesh(m, {}, {});
-  ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_NEAR(testing::MeshMaterialVolumes(r->mesh).at(2), it->exact_volume, 1e-9 * it->exact_volume);
-  EXPECT_FALSE(r->fit.extruded_untangled);  // the first fit is valid
-  const Prism& p = std::get<Prism>(m.bodies[0].shape);
-  for (const Eigen::Vector2d& corner : p.outline) {
-    std::set<double> levels;
-    for (std::size_t v = 0; v < r->mesh.node_count(); ++v) {
-      const Eigen::Vector3d q = r->mesh.node(v);
-      if (std::hypot(q.x() - corner.x(), q.y() - corner.y()) < 1e-9) levels.insert(q.z());
+  const Model triangle = ZPrismInSmallBubble({{-6.3, -5.1}, {7.2, -3.3}, {-1.1, 8.4}}, -8, 8);
+  const double tri_area = 0.5 * std::abs((7.2 + 6.3) * (8.4 + 5.1) - (-1.1 + 6.3) * (-3.3 + 5.1));
+  struct Run {
+    Model m;
+    double exact;
+    bool refitted;  // the case needs the second fit
+  };
+  for (const Run& k : {Run{it->model(), it->exact_volume, false}, Run{triangle, tri_area * 16, true}}) {
+    const Prism& p = std::get<Prism>(k.m.bodies[0].shape);
+    const auto r = GenerateMesh(k.m, {}, {});
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_NEAR(testing::MeshMaterialVolumes(r->mesh).at(2), k.exact, 1e-9 * k.exact) << p.outline.size();
+    EXPECT_EQ(r->fit.extruded_untangled, k.refitted) << p.outline.size();
+    double worst = 1.0;
+    for (double sj : ScaledJacobians(r->mesh)) worst = std::min(worst, sj);
+    EXPECT_GT(worst, 0.0) << p.outline.size();
+    EXPECT_LT(r->mesh.hex_count(), 100000u) << p.outline.size();
+    EXPECT_EQ(testing::CheckConformity(r->mesh, k.m.domain.box), "");
+    for (const Eigen::Vector2d& corner : p.outline) {
+      std::set<double> levels;
+      for (std::size_t v = 0; v < r->mesh.node_count(); ++v) {
+        const Eigen::Vector3d q = r->mesh.node(v);
+        if (std::hypot(q.x() - corner.x(), q.y() - corner.y()) < 1e-9) levels.insert(q.z());
+      }
+      EXPECT_GE(levels.size(), (p.high - p.low) / 1.5) << corner.transpose();  // cells of 4/3 and less
+      EXPECT_TRUE(levels.count(p.low) && levels.count(p.high)) << corner.transpose();  // on both caps
     }
-    EXPECT_GE(levels.size(), 30u) << corner.transpose();  // 40 long, cells of 4/3 and less
-    EXPECT_TRUE(levels.count(-20.0) && levels.count(20.0)) << corner.transpose();  // on both caps
   }
 }
 
