@@ -24,10 +24,18 @@ std::string Fixed(double v) {
 class StageClock {
  public:
   explicit StageClock(std::vector<std::pair<std::string, double>>& out) : out_(out) {}
+  // Adds the time since the last lap to `stage` (a stage timed again, the second fit's build
+  // and fit, accumulates in its first entry, so every stage appears once, in order).
   void Lap(const char* stage) {
     const auto now = std::chrono::steady_clock::now();
-    out_.emplace_back(stage, std::chrono::duration<double>(now - last_).count());
+    const double seconds = std::chrono::duration<double>(now - last_).count();
     last_ = now;
+    for (auto& [name, s] : out_)
+      if (name == stage) {
+        s += seconds;
+        return;
+      }
+    out_.emplace_back(stage, seconds);
   }
 
  private:
@@ -98,6 +106,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   }
   auto improved = ImproveQuality(mesh.value(), options.improve, ctx);
   if (!improved) return improved.error();
+  clock.Lap("improve");
   if (options.extruded_refit == ExtrudedRefit::kWhenPoor && fitted->solids > 0 &&
       improved->min_sj_after < options.extruded_refit_below &&
       options.fit.untangling == Untangling::kPoorHexes && options.fit.extruded_untangling == ExtrudedUntangling::kOff &&
@@ -107,10 +116,12 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     // run) with the 2.5D hexes untangled first; the better minimum is kept.
     auto built = BuildMesh(model, planned.value(), ctx);
     if (!built) return built.error();
+    clock.Lap("build");
     FitOptions again = options.fit;
     again.extruded_untangling = ExtrudedUntangling::kOn;
     auto refitted = FitBoundaries(*built, model, recognition.solids, again, ctx);
     if (!refitted) return refitted.error();
+    clock.Lap("fit");
     auto reimproved = ImproveQuality(*built, options.improve, ctx);
     if (!reimproved) return reimproved.error();
     const std::uint64_t attempts = fitted->attempts + refitted->attempts;  // both fits count

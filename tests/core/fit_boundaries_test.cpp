@@ -865,6 +865,15 @@ TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
   EXPECT_LE(FarthestInterfaceNode(refit->mesh, c), 0.01);
   const double exact = kPi * c.radius * c.radius * c.axis.norm();
   EXPECT_NEAR(testing::MeshMaterialVolumes(refit->mesh).at(2), exact, 0.02 * exact);
+  // The second fit's time is the fit stage's (with the first's), each stage listed once.
+  std::vector<std::string> stages;
+  double fit_stage = 0.0;
+  for (const auto& [stage, seconds] : refit->quality.stage_seconds) {
+    stages.push_back(stage);
+    if (stage == "fit") fit_stage = seconds;
+  }
+  EXPECT_EQ(stages, (std::vector<std::string>{"recognize", "refine", "build", "fit", "improve", "quality"}));
+  EXPECT_GE(fit_stage, refit->fit.seconds - 1e-9);
 }
 
 // Cylinders along an axis (the 2.5D method) with a cap on a domain side, which the bubble
