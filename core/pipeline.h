@@ -94,7 +94,7 @@ enum class BalanceRule {
 // cross-section at other angles are slivers no placement makes valid (a cylinder along x
 // from the side x = -20 of a 40^3 box at bubble size 1.5 kept 2 inverted hexes, min -0.33).
 enum class CapsOnSides {
-  kUngraded,   // leaves on the side within the solid's footprint are split until none has a
+  kUngraded,   // leaves on the side that the solid's rim crosses are split until none has a
                // transition template (finer cells touching it); the grading moves inward (default)
   kAsPlanned,  // no refinement of its own
 };

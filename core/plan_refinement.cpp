@@ -47,7 +47,9 @@ Error OverBudget(std::uint64_t at_least, std::uint64_t budget, const char* when)
 struct CapOnSide {
   int axis = 0;
   bool high = false;
+  double side = 0.0;       // the side's coordinate along the axis
   Eigen::Vector3d lo, hi;  // the solid's bounds (the axis's own coordinate unused)
+  const SolidIndex* index = nullptr;  // the solid: its rim on the side is its cut with the side's plane
 };
 
 // The caps of extruded solids that lie on a domain side (within 1e-9 of the domain's
@@ -60,8 +62,10 @@ std::vector<CapOnSide> CapsOnDomainSides(const PreparedSolids& solids, const Box
     const std::optional<Extrusion> e = DetectExtrusion(*solid->index);
     if (!e) continue;
     const Box& b = solid->index->bounds();
-    if (std::abs(e->low - domain.min[e->axis]) <= tol) out.push_back({e->axis, false, b.min, b.max});
-    if (std::abs(e->high - domain.max[e->axis]) <= tol) out.push_back({e->axis, true, b.min, b.max});
+    if (std::abs(e->low - domain.min[e->axis]) <= tol)
+      out.push_back({e->axis, false, e->low, b.min, b.max, solid->index.get()});
+    if (std::abs(e->high - domain.max[e->axis]) <= tol)
+      out.push_back({e->axis, true, e->high, b.min, b.max, solid->index.get()});
   }
   return out;
 }
@@ -180,7 +184,7 @@ class Refiner {
     return splits;
   }
 
-  // CapsOnSides::kUngraded: splits the leaves that touch the cap's side within its footprint
+  // CapsOnSides::kUngraded: splits the leaves that touch the cap's side where its rim crosses them
   // and have a transition template (a corner mark); returns how many, or nullopt (error_
   // set) when the leaves would exceed the budget.
   std::optional<std::uint64_t> SplitTransitionsOnSide(const CapOnSide& cap,
@@ -261,6 +265,15 @@ class Refiner {
     const double tol = 1e-9 * (hi - lo).maxCoeff();
     for (int b = 0; b < 3; ++b)
       if (b != cap.axis && (lo[b] > cap.hi[b] + tol || hi[b] < cap.lo[b] - tol)) return;
+    // Only cells whose face on the side the rim may cross (the rim within half the face's
+    // diagonal of its centre): the wall's nodes are what the transitions spoil, and the
+    // cells inside or outside the rim may keep theirs (refining the whole footprint at the
+    // finest level near it cost ten times the hexes with a fine bubble at the rim).
+    Eigen::Vector3d centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    centre[cap.axis] = cap.side;
+    half[cap.axis] = 0.0;
+    const std::optional<SurfacePoint> rim = cap.index->ClosestInPlane(centre, cap.axis, cap.side);
+    if (!rim || rim->distance > half.norm() * (1 + 1e-9)) return;
     if (plan_.IsSplit(level, i, j, k)) {
       const int side = cap.high ? 2 : 0;  // the children touching the side
       for (int c = 0; c < 27; ++c) {

@@ -882,7 +882,7 @@ TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
 // quads between nodes held on the side's rim and the next cross-section's nodes at other
 // angles are slivers, inverted even after the second fit. By default
 // (CapsOnSides::kUngraded) those leaves are refined until none is a transition template:
-// the hexes on the side within the footprint are axis-aligned boxes as built, no hex ends
+// the hexes on the side that the rim crosses are axis-aligned boxes as built, no hex ends
 // inverted, none needs the second fit, and the bars are met (counted here, apart from the
 // report).
 TEST(FitBoundaries, ACapOnADomainSideGetsNoTransitionThere) {
@@ -898,8 +898,8 @@ TEST(FitBoundaries, ACapOnADomainSideGetsNoTransitionThere) {
   for (const Case& k : cases) {
     const Model m = CylinderInSmallBubble(k.c);
     const int axis = k.c.axis.x() != 0 ? 0 : (k.c.axis.y() != 0 ? 1 : 2);
-    // The built lattice: every hex with a node on a side a cap lies on, within the
-    // cylinder's footprint there, is an axis-aligned box.
+    // The built lattice: every hex with a node on a side a cap lies on, whose extent the
+    // rim crosses there, is an axis-aligned box.
     const auto rec = RecognizeShapes(m, {}, {});
     ASSERT_TRUE(rec.ok()) << rec.error().message;
     const auto plan = PlanRefinement(m, *rec, {}, 0, {});
@@ -921,10 +921,19 @@ TEST(FitBoundaries, ACapOnADomainSideGetsNoTransitionThere) {
         hi = hi.cwiseMax(p);
         for (double side : sides) touches = touches || std::abs(p[axis] - side) < 1e-9;
       }
-      bool in_footprint = true;
-      for (int b = 0; b < 3; ++b)
-        if (b != axis) in_footprint = in_footprint && lo[b] <= k.c.base[b] + k.c.radius && hi[b] >= k.c.base[b] - k.c.radius;
-      if (!touches || !in_footprint) continue;
+      // Crossed by the rim: the nearest point of its extent across the axis lies within the
+      // radius of the axis, the farthest beyond it.
+      double near2 = 0.0, far2 = 0.0;
+      for (int b = 0; b < 3; ++b) {
+        if (b == axis) continue;
+        const double c = k.c.base[b];
+        const double dn = c < lo[b] ? lo[b] - c : (c > hi[b] ? c - hi[b] : 0.0);
+        const double df = std::max(std::abs(lo[b] - c), std::abs(hi[b] - c));
+        near2 += dn * dn;
+        far2 += df * df;
+      }
+      const double r2 = k.c.radius * k.c.radius;
+      if (!touches || near2 > r2 || far2 < r2) continue;
       ++on_side;
       for (int c = 0; c < 8; ++c) {
         const Eigen::Vector3d p = built->node(built->hexes[8 * h + c]);
