@@ -5,8 +5,9 @@
 // The thickness at a surface point p with outward normal n is the distance along -n to where
 // the solid ends (exact inside tests, bisection to 1/1000 of the local size), counted only
 // when the wall it leaves through faces the first one (normals more than 150 degrees apart:
-// a layer or a wedge sharper than 30 degrees, not the corner of a prism). Points are sampled over every triangle at half the local size (the explicit bubbles' size there, or
-// the base size).
+// a layer or a wedge sharper than 30 degrees, not the corner of a prism). Points are sampled
+// over every triangle at half the local size (the explicit bubbles' size there, or the base
+// size).
 #pragma once
 
 #include <vector>
