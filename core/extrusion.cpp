@@ -25,11 +25,11 @@ std::optional<Extrusion> DetectExtrusion(const SolidIndex& index, double toleran
   return std::nullopt;
 }
 
-bool AllFacesOnExactPlanes(const PreparedSolid& solid) {
-  const TriangleSurface& s = solid.index->surface();
+bool AllFacesOnExactPlanes(const SolidIndex& index, const std::vector<AxisFacePlane>& face_planes) {
+  const TriangleSurface& s = index.surface();
   for (std::size_t t = 0; t < s.triangle_count(); ++t) {
     bool on = false;
-    for (const AxisFacePlane& p : solid.face_planes) {
+    for (const AxisFacePlane& p : face_planes) {
       if (!p.exact) continue;
       on = s.vertices[3 * s.triangles[3 * t] + p.axis] == p.coordinate &&
            s.vertices[3 * s.triangles[3 * t + 1] + p.axis] == p.coordinate &&

@@ -1,13 +1,15 @@
 // Extruded solids: a solid whose surface is a prism along one coordinate axis (two caps on
 // planes of that axis, walls parallel to it). Boundary fitting meshes them in 2.5D
-// (core/fit_extruded.cpp); the refinement keeps the lattice along their walls free of
+// (core/fit_extruded.cpp); PrepareSolids finds the extrusion once (PreparedSolid::extrusion),
+// and the refinement keeps the lattice along their walls free of
 // transitions at a cap on a domain side (core/plan_refinement.cpp, CapsOnSides).
 #pragma once
 
 #include <optional>
 
+#include <vector>
+
 #include "core/solid_index.h"
-#include "core/solids.h"
 
 namespace hexmesh {
 
@@ -25,8 +27,9 @@ struct Extrusion {
 // axis; nullopt when there is none.
 std::optional<Extrusion> DetectExtrusion(const SolidIndex& index, double tolerance_deg = kExtrusionToleranceDeg);
 
-// True when every triangle lies in one of the solid's exact axis face planes: the solid is
-// rectilinear after all (a box from an STL file) and labelling alone meshes it exactly.
-bool AllFacesOnExactPlanes(const PreparedSolid& solid);
+// True when every triangle of the surface lies in one of the exact planes of face_planes (of
+// SolidIndex::AxisFacePlanes): the solid is rectilinear after all (a box from an STL file)
+// and labelling alone meshes it exactly.
+bool AllFacesOnExactPlanes(const SolidIndex& index, const std::vector<AxisFacePlane>& face_planes);
 
 }  // namespace hexmesh

@@ -23,18 +23,15 @@ Result<FitFigures> Fitter::Run() {
   for (std::size_t h = 0; h < source_.size(); ++h) source_[h] = static_cast<std::uint32_t>(h);
   moved_node_.assign(mesh_.node_count(), 0);
   if (auto s = Label(); !s) return s.error();
-  extrusion_.assign(solids_.by_body.size(), std::nullopt);
-  for (std::size_t b = 0; b < solids_.by_body.size(); ++b)
-    if (const PreparedSolid* solid = solids_.by_body[b].get()) extrusion_[b] = DetectExtrusion(*solid->index);
   // The solids, in body order: extruded ones in 2.5D, the others in 3D afterwards.
   std::vector<int> general, extruded;
   for (std::size_t b = 0; b < solids_.by_body.size(); ++b) {
     const PreparedSolid* solid = solids_.by_body[b].get();
-    if (solid == nullptr || AllFacesOnExactPlanes(*solid)) continue;
+    if (solid == nullptr || !solid->fitted()) continue;
     if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
     ctx_.report("fit", 0.2 + 0.5 * b / solids_.by_body.size(), "fitting " + model_.bodies[b].name);
-    if (extrusion_[b]) {
-      ExtrudedSheet(static_cast<int>(b), *extrusion_[b]);
+    if (solid->extrusion) {
+      ExtrudedSheet(static_cast<int>(b), *solid->extrusion);
       extruded.push_back(static_cast<int>(b));
     } else {
       general.push_back(static_cast<int>(b));
@@ -293,7 +290,7 @@ using fit_detail::Fitter;
 
 bool UsesGeneralMethod(const PreparedSolids& solids) {
   for (const auto& s : solids.by_body)
-    if (s && !AllFacesOnExactPlanes(*s) && !DetectExtrusion(*s->index)) return true;
+    if (s && s->fitted() && !s->extrusion) return true;
   return false;
 }
 

@@ -18,7 +18,7 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
   double reach = 1.5;
   for (std::size_t t = 0; t < solids_.by_body.size(); ++t) {
     const PreparedSolid* other = solids_.by_body[t].get();
-    if (other == nullptr || static_cast<int>(t) == body || !extrusion_[t]) continue;
+    if (other == nullptr || static_cast<int>(t) == body || !other->extrusion) continue;
     const Box& ob = other->index->bounds();
     bool inside = true;
     for (int k = 0; k < 3; ++k) inside = inside && ob.min[k] >= bounds.min[k] && ob.max[k] <= bounds.max[k];

@@ -665,7 +665,6 @@ class Fitter {
   std::unordered_map<std::uint32_t, int> padded_;  // node -> sheets it was padded on
   std::vector<char> changed_hex_, moved_node_;
   std::vector<int> solid_of_face_;
-  std::vector<std::optional<Extrusion>> extrusion_;  // per body: how a solid is extruded, if it is
   std::unordered_map<std::uint32_t, double> local_size_;
   std::unordered_map<std::uint32_t, std::vector<int>> on_patches_;  // SnapToFeatures: node -> its patches
   bool true_normals_ = false;  // PadSide sets surface nodes' copies off along SurfaceNormalAt

@@ -58,9 +58,8 @@ std::vector<CapOnSide> CapsOnDomainSides(const PreparedSolids& solids, const Box
   std::vector<CapOnSide> out;
   const double tol = 1e-9 * (domain.max - domain.min).maxCoeff();
   for (const auto& solid : solids.by_body) {
-    if (!solid || AllFacesOnExactPlanes(*solid)) continue;
-    const std::optional<Extrusion> e = DetectExtrusion(*solid->index);
-    if (!e) continue;
+    if (!solid || !solid->fitted() || !solid->extrusion) continue;
+    const std::optional<Extrusion>& e = solid->extrusion;
     const Box& b = solid->index->bounds();
     if (std::abs(e->low - domain.min[e->axis]) <= tol)
       out.push_back({e->axis, false, e->low, b.min, b.max, solid->index.get()});
@@ -256,8 +255,8 @@ class Refiner {
       to_split->emplace_back(level, plan_.CellKey(i, j, k));
   }
 
-  // The leaves below cell (level, i, j, k) that touch the cap's side and meet its footprint,
-  // where their template is a transition.
+  // The leaves below cell (level, i, j, k) that touch the cap's side and that its rim may
+  // cross, where their template is a transition. The solid's bounds only prune the descent.
   void CollectTransitionsOnSide(const CapOnSide& cap, int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
                                 std::vector<std::pair<int, std::uint64_t>>* out) const {
     Eigen::Vector3d lo, hi;
@@ -592,8 +591,8 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
   if (Status s = close(); !s) return s.error();
   if (options.caps_on_sides == CapsOnSides::kUngraded) {
     // Until no leaf at such a cap has a transition: each round's splits, balanced and closed,
-    // can mark the leaves beside them (the grading moves out of the side's footprint, or
-    // inward along the axis).
+    // can mark the leaves beside them (the grading moves away from the rim, or inward along
+    // the axis).
     const std::vector<CapOnSide> caps = CapsOnDomainSides(recognition.solids, model.domain.box);
     for (bool again = !caps.empty(); again;) {
       again = false;

@@ -71,6 +71,8 @@ Result<PreparedSolids> PrepareSolids(const Model& model, const SolidOptions& opt
     if (std::holds_alternative<SurfaceSolid>(body.shape)) solid->exact_volume = solid->report.signed_volume;
     auto index = std::make_shared<SolidIndex>(std::move(surface));
     solid->face_planes = index->AxisFacePlanes(options.axis_tolerance_deg, options.min_face_area_fraction);
+    solid->on_exact_planes = AllFacesOnExactPlanes(*index, solid->face_planes);
+    solid->extrusion = DetectExtrusion(*index);
     solid->index = std::move(index);
     out.by_body[i] = std::move(solid);
   }

@@ -5,10 +5,12 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/check_surface.h"
+#include "core/extrusion.h"
 #include "core/model.h"
 #include "core/result.h"
 #include "core/run_context.h"
@@ -29,6 +31,14 @@ struct PreparedSolid {
   double exact_volume = 0.0;                // of the true shape (arcs exact), > 0
   double tessellation_deviation = 0.0;      // 0 for triangle surfaces
   std::vector<AxisFacePlane> face_planes;   // its axis-aligned planar faces
+  // Every triangle on an exact face plane (AllFacesOnExactPlanes): labelling alone meshes
+  // it, and neither the refinement nor the fit treats it as a solid.
+  bool on_exact_planes = false;
+  // Its extrusion along an axis (DetectExtrusion), if it is one: fitted in 2.5D, and its caps
+  // on domain sides are kept free of transitions.
+  std::optional<Extrusion> extrusion;
+  // Fitted as a solid, in 2.5D or (when it is no extrusion) in 3D.
+  bool fitted() const { return !on_exact_planes; }
 };
 
 // One entry per body; null for rectilinear bodies.
