@@ -339,6 +339,9 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
   WarningsUnlessReported input_warnings(loaded->warnings, common);
 
   GenerateOptions options;
+  auto improve = convert::ImproveOptionsFromProto(loaded->request, options.improve);
+  if (!improve) return FailWith(improve.error(), command.model_path);
+  options.improve = *improve;
   if (!command.drm_path.empty()) {
     auto text = ReadWholeFile(command.drm_path);
     if (!text) return FailWith(text.error(), "");

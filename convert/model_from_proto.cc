@@ -9,6 +9,7 @@
 #include <string_view>
 #include <utility>
 
+#include "core/format.h"
 #include "io/geometry_readers.h"
 
 namespace hexmesh::convert {
@@ -271,6 +272,19 @@ Result<Model> ModelFromProto(const v1::MeshRequest& request, std::vector<std::st
   model.density.max_elements = density.max_elements();
   model.density.curvature_size = density.curvature_size();
   return model;
+}
+
+Result<ImproveOptions> ImproveOptionsFromProto(const v1::MeshRequest& request, const ImproveOptions& defaults) {
+  ImproveOptions out = defaults;
+  const double t = request.quality().target_min_sj();
+  if (t == 0.0) return out;
+  if (!std::isfinite(t) || t < kLowestTargetMinSj || t > kHighestTargetMinSj) {
+    return InvalidArgument("quality.targetMinSj: " + detail::Num(t) + " is outside [" + detail::Num(kLowestTargetMinSj) +
+                           ", " + detail::Num(kHighestTargetMinSj) + "] (0 = the default, " +
+                           detail::Num(defaults.target_min_sj) + ")");
+  }
+  out.target_min_sj = t;
+  return out;
 }
 
 Result<DividedModel> DrmFromProto(const v1::DividedModel& drm, const std::string& path) {

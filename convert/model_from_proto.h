@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/divided_model.h"
+#include "core/improve_quality.h"
 #include "core/model.h"
 #include "core/result.h"
 #include "hexmesh/v1/mesh.pb.h"
@@ -37,6 +38,16 @@ Result<Model> ModelFromProto(const v1::MeshRequest& request, std::vector<std::st
 // DividedModel message -> core DividedModel. `path` prefixes error messages ("drm").
 // Fails with kInvalidArgument when there are not exactly 3 axes or a count is out of range.
 Result<DividedModel> DrmFromProto(const v1::DividedModel& drm, const std::string& path = "drm");
+
+// Lowest and highest MeshRequest.quality.target_min_sj a request may ask for (0 = default).
+inline constexpr double kLowestTargetMinSj = 0.05, kHighestTargetMinSj = 0.6;
+
+// MeshRequest.quality -> the improvement stage's options: `defaults` with the request's target
+// (when it is not 0). Fails with kInvalidArgument ("quality.targetMinSj: ...") when the target
+// is not finite or outside [kLowestTargetMinSj, kHighestTargetMinSj]: above 0.6 nearly every
+// hex of a graded mesh is worked on (transition templates are at 0.476 at best) and the
+// stage's memory and time grow with the whole mesh.
+Result<ImproveOptions> ImproveOptionsFromProto(const v1::MeshRequest& request, const ImproveOptions& defaults = {});
 
 // Core DividedModel -> message (lossless; DrmFromProto(DrmToProto(d)) == d).
 v1::DividedModel DrmToProto(const DividedModel& drm);

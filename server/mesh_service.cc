@@ -134,6 +134,9 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
     if (!model) return Close(convert::ToGrpcStatus(model.error()));
     GenerateOptions options;
     options.max_elements_cap = service_->config().max_elements;
+    auto improve = convert::ImproveOptionsFromProto(*request_, options.improve);
+    if (!improve) return Close(convert::ToGrpcStatus(improve.error()));
+    options.improve = *improve;
     if (request_->has_drm()) {
       auto drm = convert::DrmFromProto(request_->drm(), "drm");
       if (!drm) return Close(convert::ToGrpcStatus(drm.error()));

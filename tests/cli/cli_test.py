@@ -369,6 +369,54 @@ def case_budget_ecore_small(c):
     c.check(c.listing() == ["ecore_budget.json"], f"files left behind: {c.listing()}")
 
 
+def case_quality_target(c):
+    """MeshRequest.quality.targetMinSj: TEAM 7 from primitives (whose example asks for 0.45)
+    meshed as it is and without the target. Both meshes are read back by the verifier, which
+    recomputes every hex's scaled Jacobian and each material's volume from the file and checks
+    the reports against them. The higher target moves only nodes inside a material or within
+    a planar boundary: the same hexes, the same volumes to rounding, a higher minimum."""
+    example = os.path.join(REPO, "examples", "team7", "team7_primitives.json")
+    asked = load(example).get("quality", {}).get("targetMinSj", 0)
+    c.check(asked >= 0.45, f"the TEAM 7 example asks for quality.targetMinSj {asked}")
+    plain = copy.deepcopy(load(example))
+    plain.pop("quality", None)
+    runs = {}
+    for name, model in (("default", plain), ("target", load(example))):
+        path = c.write_json(f"team7_{name}.json", model)
+        msh, stats = c.path(f"team7_{name}.msh"), c.path(f"team7_{name}.stats.json")
+        r = c.run(["mesh", path, "--local", "-q", "-o", msh, "--stats-json", stats], timeout=300)
+        if not c.check(r.returncode == 0, f"{name}: exit {r.returncode}: {r.stderr.strip()}"):
+            return
+        c.verify([msh], path, stats, extra=["--min-sj", "0.3"])
+        runs[name] = json.load(open(stats))
+    d, t = runs["default"], runs["target"]
+    c.check(abs(d["improve"]["target_min_sj"] - 0.35) < 1e-12 and abs(t["improve"]["target_min_sj"] - asked) < 1e-12,
+            f"targets reported {d['improve']['target_min_sj']}, {t['improve']['target_min_sj']}")
+    dm, tm = d["scaled_jacobian"]["min"], t["scaled_jacobian"]["min"]
+    # Most of the way to the target, and above the default's minimum.
+    c.check(tm >= asked - 0.05 and tm > dm, f"min scaled Jacobian {tm} at target {asked}, {dm} by default")
+    c.check(d["hexes"] == t["hexes"], f"hexes {d['hexes']} vs {t['hexes']}")
+    dv = {m["material"]: m["volume"] for m in d["materials"]}
+    tv = {m["material"]: m["volume"] for m in t["materials"]}
+    c.check(dv.keys() == tv.keys() and all(abs(dv[k] - tv[k]) <= 1e-9 * dv[k] for k in dv),
+            f"material volumes moved: {dv} vs {tv}")
+
+
+def case_bad_quality_target(c):
+    """A quality target outside [0.05, 0.6]: exit 65 naming the field, before any meshing, and
+    no file written."""
+    for value in (0.9, -0.2, 0.01):
+        model = copy.deepcopy(BASE)
+        model["quality"] = {"targetMinSj": value}
+        path = c.write_json("bad_quality.json", model)
+        before = c.listing()
+        r = c.run(["mesh", path, "-o", c.path("out.msh"), "--stats-json", c.path("out.stats.json")])
+        c.check(r.returncode == EX_DATAERR, f"{value}: exit {r.returncode}, expected {EX_DATAERR}")
+        c.check(re.search(r"quality\.targetMinSj: " + re.escape(str(value)), r.stderr) is not None,
+                f"{value}: stderr does not name the field and value: {r.stderr.strip()!r}")
+        c.check(c.listing() == before, f"files left behind: {sorted(set(c.listing()) - set(before))}")
+
+
 def case_unwritable_dir(c):
     model = os.path.join(MODELS, "single_box.json")
     for out in (c.path("missing/dir/out.msh"), c.path("missing/out.vtu")):
@@ -510,6 +558,8 @@ CASES = {
     "budget_tiny": case_budget_tiny,
     "budget_ecore_small": case_budget_ecore_small,
     "unwritable_dir": case_unwritable_dir,
+    "quality_target": case_quality_target,
+    "bad_quality_target": case_bad_quality_target,
     "drm_roundtrip": case_drm_roundtrip,
     "file_path_resolution": case_file_path_resolution,
 }

@@ -268,6 +268,44 @@ TEST(ParseMeshRequestJson, SnakeCaseNamesAccepted) {
   EXPECT_EQ(request->density().base_size(), 12.0);
 }
 
+TEST(ImproveOptionsFromProto, TheRequestsTargetOrTheDefault) {
+  ImproveOptions defaults;
+  defaults.target_min_sj = 0.35;
+  defaults.max_sweeps = 7;
+  struct Case {
+    const char* quality;  // JSON of MeshRequest.quality, or "" for none
+    bool ok;
+    double target;        // when ok
+  };
+  const Case cases[] = {
+      {"", true, 0.35},                           // unset: the default
+      {R"("quality": {})", true, 0.35},           // 0: the default
+      {R"("quality": {"targetMinSj": 0.45})", true, 0.45},
+      {R"("quality": {"target_min_sj": 0.6})", true, 0.6},
+      {R"("quality": {"targetMinSj": 0.05})", true, 0.05},
+      {R"("quality": {"targetMinSj": 0.61})", false, 0},
+      {R"("quality": {"targetMinSj": 0.01})", false, 0},
+      {R"("quality": {"targetMinSj": -0.5})", false, 0},
+      {R"("quality": {"targetMinSj": "NaN"})", false, 0},
+      {R"("quality": {"targetMinSj": "Infinity"})", false, 0},
+  };
+  for (const Case& c : cases) {
+    const std::string json = *c.quality == 0 ? Ecore("", "") : Ecore("\"name\": \"e-core over a plate\",", std::string("\"name\": \"e-core over a plate\", ") + c.quality + ",");
+    auto request = ParseMeshRequestJson(json);
+    ASSERT_TRUE(request.ok()) << c.quality << ": " << request.error().message;
+    auto options = ImproveOptionsFromProto(*request, defaults);
+    ASSERT_EQ(options.ok(), c.ok) << c.quality;
+    if (c.ok) {
+      EXPECT_EQ(options->target_min_sj, c.target) << c.quality;
+      EXPECT_EQ(options->max_sweeps, 7) << "the other options are the caller's";
+    } else {
+      EXPECT_EQ(options.error().code, ErrorCode::kInvalidArgument);
+      EXPECT_NE(options.error().message.find("quality.targetMinSj"), std::string::npos) << options.error().message;
+      EXPECT_EQ(ToGrpcStatus(options.error()).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    }
+  }
+}
+
 // ---- the shapes of issue 4: accepted and converted ----
 
 TEST(NewShapes, PrismBulgeIsKeptAndAllZeroLeavesItEmpty) {
