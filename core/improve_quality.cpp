@@ -2,8 +2,9 @@
 // Objective per node: the minimum scaled Jacobian (Verdict's corner determinants of normalised
 // edges, as in quality.cpp) of the node's incident hexes, raised by steepest ascent of a smoothed
 // minimum (soft-min over the corner values) with a backtracking line search on the true
-// minimum, and a small pattern search where the gradient step fails. Gauss-Seidel over the work
-// nodes, worst first, for a few sweeps.
+// minimum, the same along the least-norm direction of the active corners' gradients (the better
+// step is taken; ImproveOptions::ascent), and a small pattern search where both fail.
+// Gauss-Seidel over the work nodes, worst first, for a few sweeps.
 #include "core/improve_quality.h"
 
 #include <algorithm>
@@ -32,7 +33,10 @@ constexpr double kLevelStep = 0.05;
 constexpr std::size_t kBlock = 256;   // hexes per block of the kept minima
 // Line search along the gradient: from kFirstStep to kLastStep times the node's shortest edge,
 // halving; then the axis pattern at kPatternStep.
-constexpr double kFirstStep = 0.2, kLastStep = 0.005, kPatternStep = 0.02;   // a sweep whose moves all gain less ends the stage
+constexpr double kFirstStep = 0.2, kLastStep = 0.005, kPatternStep = 0.02;
+// The active set of a stuck node (ActiveSetDirection): the corner values within this band
+// of the local minimum or of the floor their hex must stay above (scaled Jacobian).
+constexpr double kActiveBand = 0.03;   // a sweep whose moves all gain less ends the stage
 
 std::array<Eigen::Vector3d, 8> Corners(const HexMesh& mesh, std::size_t h) {
   std::array<Eigen::Vector3d, 8> p;
@@ -97,8 +101,8 @@ std::array<Affected, 4> AffectedCorners(int c) {
 
 class NodeOptimizer {
  public:
-  NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target)
-      : mesh_(mesh), nb_(nb), target_(target), level_(target), cur_(nb.sj0) {
+  NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target, Ascent ascent)
+      : mesh_(mesh), nb_(nb), target_(target), level_(target), ascent_(ascent), cur_(nb.sj0) {
     for (int c = 0; c < 8; ++c) affected_[c] = AffectedCorners(c);
   }
 
@@ -176,6 +180,52 @@ class NodeOptimizer {
     return e;
   }
 
+  // An ascent direction for a node where the soft-min's gradient fails: the minimum over the
+  // incident hexes is not smooth where several corners tie, and the hexes held at a floor
+  // (the target, the level, 0) act as constraints the soft-min weighs too little. The
+  // steepest ascent direction of such a max-min problem is the point of least norm in the
+  // convex hull of the active gradients (Freitag and Plassmann, "Local optimization-based
+  // simplicial mesh untangling and improvement", IJNME 2000, after Clarke's generalized
+  // gradient): moving along it raises every active corner value at the rate |p|^2. The
+  // active corners are those within kActiveBand of the local minimum or of their hex's floor.
+  // The least-norm point comes from Gilbert's iteration (Frank-Wolfe on the simplex). Returns
+  // zero when there is no ascent direction (0 is in the hull: the node is stationary).
+  Eigen::Vector3d ActiveSetDirection(const Eigen::Vector3d& x, int frozen, double local_min) {
+    active_.clear();
+    for (Local& l : local_) {
+      l.p[l.at] = x;
+      double floor = -2.0;
+      if (l.sj0 >= target_) floor = target_;
+      if (l.sj_now >= level_) floor = std::max(floor, level_);
+      if (l.sj_now > 0) floor = std::max(floor, 0.0);
+      for (const Affected& a : affected_[l.at]) {
+        double q;
+        Eigen::Vector3d g;
+        if (!Corner(l.p, a.corner, &q, &g, a.edge)) return Eigen::Vector3d::Zero();
+        if (frozen >= 0) g[frozen] = 0.0;
+        if (q < local_min + kActiveBand || q < floor + kActiveBand) active_.push_back(g);
+      }
+    }
+    if (active_.empty()) return Eigen::Vector3d::Zero();
+    Eigen::Vector3d p = active_[0];
+    for (const Eigen::Vector3d& g : active_)
+      if (g.squaredNorm() < p.squaredNorm()) p = g;
+    for (int it = 0; it < 64; ++it) {
+      // The active gradient least aligned with p; p is optimal when none is below |p|^2.
+      std::size_t worst = 0;
+      for (std::size_t i = 1; i < active_.size(); ++i)
+        if (active_[i].dot(p) < active_[worst].dot(p)) worst = i;
+      const Eigen::Vector3d d = active_[worst] - p;
+      const double gap = -p.dot(d);  // |p|^2 - p.g_worst
+      if (gap <= 1e-12 * std::max(p.squaredNorm(), 1e-300) || d.squaredNorm() == 0) break;
+      p += std::clamp(gap / d.squaredNorm(), 0.0, 1.0) * d;
+    }
+    double worst_rate = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& g : active_) worst_rate = std::min(worst_rate, g.dot(p));
+    if (!(worst_rate > 0) || !std::isfinite(worst_rate)) return Eigen::Vector3d::Zero();
+    return p / p.norm();
+  }
+
   static bool Better(const Eval& now, const Eval& cand) {
     if (!cand.keeps_target || cand.min < now.min) return false;
     return cand.min > now.min + 1e-12 || cand.soft > now.soft + 1e-10;
@@ -203,19 +253,35 @@ class NodeOptimizer {
       bool moved = false;
       Eigen::Vector3d grad = now.grad;
       if (frozen >= 0) grad[frozen] = 0.0;
-      const double gn = grad.norm();
-      if (gn > 0 && std::isfinite(gn)) {
-        const Eigen::Vector3d dir = grad / gn;
-        for (double t = kFirstStep * h; t > kLastStep * h && !moved; t *= 0.5) {
+      // Two directions, each with a backtracking line search on the true minimum: the
+      // soft-min's gradient, and the least-norm direction of the active corners' gradients
+      // (which climbs where several corners tie or hexes are held at their floors). The
+      // better of the two first accepted steps is taken.
+      auto search = [&](const Eigen::Vector3d& dir, Eigen::Vector3d* to, Eval* got) {
+        for (double t = kFirstStep * h; t > kLastStep * h; t *= 0.5) {
           const Eigen::Vector3d cand = x + t * dir;
           const Eval e = Evaluate(cand, false);
           if (Better(now, e)) {
-            x = cand;
-            now = e;
-            has_grad = false;
-            moved = true;
+            *to = cand;
+            *got = e;
+            return true;
           }
         }
+        return false;
+      };
+      Eigen::Vector3d x1, x2;
+      Eval e1, e2;
+      const double gn = grad.norm();
+      const bool by_soft = gn > 0 && std::isfinite(gn) && search(grad / gn, &x1, &e1);
+      const Eigen::Vector3d active_dir = ascent_ == Ascent::kSoftMinAndActiveSet ? ActiveSetDirection(x, frozen, now.min)
+                                                                                 : Eigen::Vector3d::Zero();
+      const bool by_active = active_dir.squaredNorm() > 0 && search(active_dir, &x2, &e2);
+      if (by_soft || by_active) {
+        const bool take_active = by_active && (!by_soft || Better(e1, e2));
+        x = take_active ? x2 : x1;
+        now = take_active ? e2 : e1;
+        has_grad = false;
+        moved = true;
       }
       if (!moved) {  // pattern search along the axes: the min is not smooth where hexes tie
         const double t = kPatternStep * h;
@@ -323,11 +389,13 @@ class NodeOptimizer {
   const Neighbourhood& nb_;
   double target_;
   double level_;
+  Ascent ascent_;
   std::array<std::array<Affected, 4>, 8> affected_{};
   std::vector<double> cur_;  // per local hex: its scaled Jacobian now
   std::vector<Local> local_;
   std::vector<double> values_;
   std::vector<Eigen::Vector3d> grads_;
+  std::vector<Eigen::Vector3d> active_;  // ActiveSetDirection's gradients
 };
 
 }  // namespace
@@ -501,7 +569,7 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   // hexes get room before the many near the target are held at it. Within a level: sweeps
   // over the active nodes whose local minimum is below the level, worst first; a node is
   // active in a level's first sweep and again after a node sharing a hex with it moved.
-  NodeOptimizer opt(mesh, nb, target);
+  NodeOptimizer opt(mesh, nb, target, options.ascent);
   std::vector<double> levels;
   for (double l = (std::floor(fig.min_sj_before / kLevelStep) + 1) * kLevelStep; l < target - 1e-9; l += kLevelStep)
     levels.push_back(l);

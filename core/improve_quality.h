@@ -35,6 +35,17 @@ enum class BoundaryNodes {
   kSlideInPlane,  // nodes inside a planar boundary patch may move within its plane
 };
 
+// The directions a node climbs along (each with a backtracking line search on the true
+// minimum of its hexes' scaled Jacobians; a small pattern search along the axes when both fail).
+enum class Ascent {
+  kSoftMin,              // the gradient of the soft minimum of the corner values alone
+  // Also the least-norm direction of the active corners' gradients (Freitag and Plassmann's
+  // max-min ascent), the better of the two steps taken: it climbs where corners tie or hexes
+  // are held at their floor, where the soft-min's gradient trades one against the other and
+  // stalls (a triangular prism's acute corner on a domain side: 0.277 -> 0.328).
+  kSoftMinAndActiveSet,
+};
+
 struct ImproveOptions {
   ImproveMode mode = ImproveMode::kBadElements;
   // Hexes with a scaled Jacobian below it are worked on (their nodes are moved). The work grows
@@ -51,8 +62,9 @@ struct ImproveOptions {
   // Nodes inside a planar patch of a material interface or of a domain side (all their boundary
   // quads on one axis plane) may slide within that plane (kSlideInPlane), or stay put (kFixed).
   BoundaryNodes boundary_nodes = BoundaryNodes::kSlideInPlane;
-  // Accepted moves per node per visit (each a line search along the soft-min gradient).
+  // Accepted moves per node per visit (each the better step of the line searches of `ascent`).
   int steps_per_visit = 1;
+  Ascent ascent = Ascent::kSoftMinAndActiveSet;
 };
 
 struct ImproveFigures {

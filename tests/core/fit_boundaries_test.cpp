@@ -347,8 +347,9 @@ INSTANTIATE_TEST_SUITE_P(Shapes, FitBoundariesCase, ::testing::ValuesIn(Cases())
                          [](const ::testing::TestParamInfo<FitCase>& i) { return std::string(i.param.name); });
 
 // Prisms whose outline corners lie on no DRM plane: the slanted quadrilateral of Cases()
-// (through the box) and a triangle with corners of 56 degrees (inside the box; it needs the
-// second fit, whose untangling keeps the corner nodes). With the corners kept their walls
+// (through the box) and a triangle with corners of 56 degrees (inside the box; with the
+// soft-min ascent alone it needs the second fit, whose untangling keeps the corner nodes, and
+// by default its first fit is kept). With the corners kept their walls
 // are planes through wall nodes, so the volume is exact up to round-off (a cut corner loses
 // volume), every corner line carries nodes all along the prism, and no hex is inverted.
 // The triangle is no thin part (normals 124 degrees apart at its corners): it is meshed at
@@ -364,10 +365,16 @@ TEST(FitBoundaries, TheCornersOfAnExtrusionsOutlineAreKept) {
     Model m;
     double exact;
     bool refitted;  // the case needs the second fit
+    GenerateOptions options;
   };
-  for (const Run& k : {Run{it->model(), it->exact_volume, false}, Run{triangle, tri_area * 16, true}}) {
+  // The triangle needs the second fit when the improvement stage climbs by the soft-min alone
+  // (its first fit, improved with the active set too, ends at 0.347 and is kept).
+  GenerateOptions soft_min_only;
+  soft_min_only.improve.ascent = Ascent::kSoftMin;
+  for (const Run& k : {Run{it->model(), it->exact_volume, false, {}}, Run{triangle, tri_area * 16, true, soft_min_only},
+                       Run{triangle, tri_area * 16, false, {}}}) {
     const Prism& p = std::get<Prism>(k.m.bodies[0].shape);
-    const auto r = GenerateMesh(k.m, {}, {});
+    const auto r = GenerateMesh(k.m, k.options, {});
     ASSERT_TRUE(r.ok()) << r.error().message;
     EXPECT_NEAR(testing::MeshMaterialVolumes(r->mesh).at(2), k.exact, 1e-9 * k.exact) << p.outline.size();
     EXPECT_EQ(r->fit.extruded_untangled, k.refitted) << p.outline.size();
@@ -630,7 +637,10 @@ TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
   ASSERT_TRUE(best.ok()) << best.error().message;
   EXPECT_EQ(first->fit.attempts, 1u);
   double worst_first = 1.0, worst_best = 1.0;
-  EXPECT_GT(Inverted(first->mesh, &worst_first), 0u);  // the case needs a retry
+  // The case needs a retry: the one attempt's fit leaves hexes below the bar (that the
+  // improvement stage may still raise afterwards).
+  EXPECT_LT(first->fit.min_sj_after_fit, 0.3);
+  Inverted(first->mesh, &worst_first);
   EXPECT_GT(best->fit.attempts, 1u);
   EXPECT_LE(best->fit.attempts, 1 + GenerateOptions().fit.retries.size());
   EXPECT_EQ(Inverted(best->mesh, &worst_best), 0u) << "worst " << worst_best;
@@ -825,8 +835,10 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
     const auto after = GenerateMesh(m, {}, {});
     ASSERT_TRUE(before.ok()) << before.error().message;
     ASSERT_TRUE(after.ok()) << after.error().message;
-    double worst_before = 1.0, worst = 1.0;
-    EXPECT_GT(Inverted(before->mesh, &worst_before), 0u) << k.c.base.transpose();  // the case needs it
+    double worst = 1.0;
+    // The case needs it: the old way's fit leaves hexes inverted (which the improvement stage
+    // may still mend afterwards).
+    EXPECT_GT(before->fit.inverted_after_fit, 0u) << k.c.base.transpose();
     EXPECT_EQ(Inverted(after->mesh, &worst), 0u) << k.c.base.transpose() << ": worst " << worst;
     EXPECT_GE(worst, 0.3) << k.c.base.transpose();
     EXPECT_EQ(after->fit.attempts, 1u) << k.c.base.transpose();  // no second fit needed

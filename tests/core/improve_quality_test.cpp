@@ -345,5 +345,44 @@ TEST(ImproveQuality, GenerateMeshRunsItBeforeMeasuring) {
   EXPECT_TRUE(timed);
 }
 
+// A triangular prism with 56-degree corners from the domain side z = -20: after fitting, an air
+// hex at an acute corner on the side spans 164 degrees there, and its free node on the side
+// could turn it towards 150 degrees only in a direction in which two neighbouring hexes, just
+// above the target, rise too; the soft-min's gradient weighs those two and points where the
+// worst hex falls. The least-norm direction of the active gradients climbs.
+TEST(ImproveQuality, TheActiveSetClimbsWhereTheSoftMinStalls) {
+  Model m;
+  m.domain.box = {Eigen::Vector3d::Constant(-20), Eigen::Vector3d::Constant(20)};
+  m.domain.material = 1;
+  m.domain.name = "air";
+  m.density.base_size = 4;
+  m.density.bubbles.push_back({{0, 0, 0}, 16.0, 1.5});
+  Prism p;
+  p.axis = Axis::kZ;
+  p.low = -20;
+  p.high = 6.3;
+  p.outline = {{-6.3, -5.1}, {7.2, -3.3}, {-1.1, 8.4}};
+  m.bodies.push_back({"iron", 2, p});
+  // The shoelace area of the outline times the height.
+  const double area = 0.5 * std::abs((7.2 + 6.3) * (8.4 + 5.1) - (-1.1 + 6.3) * (-3.3 + 5.1));
+  const double exact = area * (p.high - p.low);
+  double min_sj[2] = {};
+  const Ascent ascents[2] = {Ascent::kSoftMin, Ascent::kSoftMinAndActiveSet};
+  for (int i = 0; i < 2; ++i) {
+    GenerateOptions o;
+    o.improve.ascent = ascents[i];
+    const auto r = GenerateMesh(m, o, {});
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    // Recomputed here, not read from the report.
+    const std::vector<double> sj = ScaledJacobians(r->mesh);
+    min_sj[i] = Min(sj);
+    EXPECT_NEAR(r->quality.scaled_jacobian.min, min_sj[i], 1e-12);
+    EXPECT_NEAR(testing::MeshMaterialVolumes(r->mesh).at(2), exact, 1e-9 * exact) << "the walls and corners stay";
+    EXPECT_EQ(testing::CheckConformity(r->mesh, m.domain.box), "");
+  }
+  EXPECT_LT(min_sj[0], kRequiredMinSj) << "the case must stall without the active set";
+  EXPECT_GE(min_sj[1], kRequiredMinSj);
+}
+
 }  // namespace
 }  // namespace hexmesh
