@@ -17,6 +17,7 @@ add_library(hexmesh_core
   plan_refinement.cpp
   quality.cpp
   recognize_shapes.cpp
+  restore_feature_nodes.cpp
   result.cpp
   solids.cpp
   solid_index.cpp

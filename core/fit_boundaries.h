@@ -214,6 +214,13 @@ struct MaterialVolumeError {
   bool exact_known = true;
 };
 
+// A node on a sharp edge that the kept attempt left off its edge, and the closest point of
+// the edge, where it belongs (RestoreFeatureNodes tries it there again).
+struct ReleasedFeatureNode {
+  std::uint32_t node = 0;
+  Eigen::Vector3d on_edge = Eigen::Vector3d::Zero();
+};
+
 struct FitFigures {
   std::uint64_t solids = 0;              // non-rectilinear bodies fitted
   std::uint64_t hexes_relabelled = 0;    // hexes whose material changed in step 1
@@ -238,6 +245,7 @@ struct FitFigures {
   // Nodes on sharp edges that the kept attempt let go (FeatureNodes::kReleaseWherePoor); 0 for
   // the other settings (kFree lets every one go: features_held is then false).
   std::uint64_t feature_nodes_released = 0;
+  std::vector<ReleasedFeatureNode> released_nodes;  // those nodes (as many as counted above)
   // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
   // second fit after ImproveQuality left hexes inverted).
   bool extruded_untangled = false;

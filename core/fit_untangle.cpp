@@ -58,9 +58,12 @@ void Fitter::ReturnToEdges() {
         for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = p[a];
     }
   fig_.feature_nodes_released = 0;
+  fig_.released_nodes.clear();
   for (std::uint32_t v : edge_nodes) {
     Eigen::Vector3d q;
-    fig_.feature_nodes_released += off_edge(v, &q);
+    if (!off_edge(v, &q)) continue;
+    ++fig_.feature_nodes_released;
+    fig_.released_nodes.push_back({v, q});
   }
 }
 

@@ -134,6 +134,31 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     fitted->attempts = attempts;
     fitted->seconds = seconds;
   }
+  RestoreFigures restored;
+  if (options.restore_features == RestoreFeatures::kAfterImprove && !fitted->released_nodes.empty()) {
+    // The nodes the fit let off sharp edges, back onto them where the improvement stage
+    // then keeps the hexes at the bar.
+    RestoreOptions ro;
+    ro.bar = options.fit.retry_below;
+    ro.improve = options.improve;
+    auto r = RestoreFeatureNodes(mesh.value(), fitted->released_nodes, ro, ctx);
+    if (!r) return r.error();
+    restored = *r;
+    if (restored.restored > 0) {
+      // The kept round's figures are the stage's: it ends with them.
+      std::vector<ReleasedFeatureNode> still;  // the nodes not at their edge points
+      for (const ReleasedFeatureNode& n : fitted->released_nodes)
+        if (mesh->node(n.node) != n.on_edge) still.push_back(n);
+      fitted->released_nodes = std::move(still);
+      fitted->feature_nodes_released = fitted->released_nodes.size();
+      fitted->features_held = fitted->feature_nodes_released == 0;
+      improved->min_sj_after = restored.min_sj_after;
+      improved->hexes_below_target_after = restored.hexes_below_target_after;
+      improved->nodes_moved += restored.nodes_moved + restored.restored;
+    }
+    ctx.note(LogLevel::kInfo, "restore: " + std::to_string(restored.restored) + " of " + std::to_string(restored.tried) +
+                                  " nodes back on their sharp edges (" + std::to_string(restored.rounds) + " rounds)");
+  }
   clock.Lap("improve");
   ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved->min_sj_before) + " -> " +
                                 Fixed(improved->min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +
@@ -156,6 +181,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   out.mesh = std::move(mesh.value());
   out.quality.stage_seconds = std::move(seconds);
   out.improve = improved.value();
+  out.restore = restored;
   out.fit = std::move(fitted.value());
   if (out.fit.solids > 0) {
     for (const ExactVolume& ev : ExactMaterialVolumes(model, out.recognition.solids)) {

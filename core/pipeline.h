@@ -23,6 +23,7 @@
 #include "core/improve_quality.h"
 #include "core/model.h"
 #include "core/quality.h"
+#include "core/restore_feature_nodes.h"
 #include "core/result.h"
 #include "core/run_context.h"
 #include "core/solids.h"
@@ -152,6 +153,14 @@ enum class ExtrudedRefit {
               // (FitOptions::extruded_untangling kOn); the better minimum is kept (default)
 };
 
+// What GenerateMesh does with the nodes the 3D method's kept fit attempt let off sharp edges
+// (FitFigures::released_nodes).
+enum class RestoreFeatures {
+  kOff,           // they stay where the fit left them, on the faces beside their edges
+  kAfterImprove,  // back onto their edges where the improvement stage then keeps every hex at
+                  // or above FitOptions::retry_below (RestoreFeatureNodes; default)
+};
+
 struct GenerateOptions {
   RecognizeOptions recognize;
   RefineOptions refine;
@@ -164,6 +173,7 @@ struct GenerateOptions {
   // were fitted again: bench/tilted_cylinders.py --along-z --random 40 --seed 6 kept two
   // cylinders at 0.121 and 0.191 that the second fit takes to 0.37).
   double extruded_refit_below = 0.3;
+  RestoreFeatures restore_features = RestoreFeatures::kAfterImprove;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures
@@ -176,6 +186,7 @@ struct MeshResult {
   QualityReport quality;
   FitFigures fit;          // what FitBoundaries did (interface distances, volume errors, ...)
   ImproveFigures improve;  // what ImproveQuality did (min scaled Jacobian before/after, ...)
+  RestoreFigures restore;  // what RestoreFeatureNodes did (all 0 when the fit released no node)
 };
 
 // The driver: runs the stages above in order, timing each into quality.stage_seconds

@@ -677,6 +677,8 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   f.hexes_unpinched = 3;
   f.attempts = 2;
   f.features_held = false;
+  f.feature_nodes_released = 5;
+  result.restore.restored = 6;
   f.interface_quads = 20;
   f.interface_nodes = 30;
   f.feature_nodes = 4;
@@ -697,6 +699,8 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   EXPECT_EQ(pf.hexes_unpinched(), 3u);
   EXPECT_EQ(pf.attempts(), 2u);
   EXPECT_FALSE(pf.features_held());
+  EXPECT_EQ(pf.feature_nodes_released(), 5u);
+  EXPECT_EQ(pf.feature_nodes_restored(), 6u);
   EXPECT_EQ(pf.interface_quads(), 20u);
   EXPECT_EQ(pf.interface_nodes(), 30u);
   EXPECT_EQ(pf.feature_nodes(), 4u);

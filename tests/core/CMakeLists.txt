@@ -10,6 +10,7 @@ add_executable(hexmesh_core_tests
   plan_refinement_test.cpp
   quality_test.cpp
   recognize_shapes_test.cpp
+  restore_feature_nodes_test.cpp
   solid_index_test.cpp
   tessellate_test.cpp
   thin_parts_test.cpp

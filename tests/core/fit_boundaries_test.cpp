@@ -693,6 +693,7 @@ TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
   GenerateOptions free_nodes;
   free_nodes.fit.feature_nodes = FeatureNodes::kFree;
   free_nodes.fit.retries.clear();
+  free_nodes.restore_features = RestoreFeatures::kOff;  // the fit's own result
   const auto loose = GenerateMesh(m, free_nodes, {});
   ASSERT_TRUE(loose.ok()) << loose.error().message;
   EXPECT_FALSE(loose->fit.features_held);
@@ -710,6 +711,7 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   const Model m = CylinderInBubble(c);
   GenerateOptions without;  // no pillows in any attempt
   without.fit.patch_pillows = PatchPillows::kNone;
+  without.restore_features = RestoreFeatures::kOff;  // the fit's own result
   auto& retries = without.fit.retries;
   retries.erase(std::remove_if(retries.begin(), retries.end(),
                                [](const FitAttempt& a) { return a.patch_pillows == PatchPillows::kEachPatch; }),
@@ -743,11 +745,12 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
 TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   const Cylinder c = MakeCylinder({-10, -10, -20}, {20, 20, 40}, 12);
   const Model m = CylinderInBubble(c);
-  auto once = [&](FeatureNodes f) {
+  auto once = [&](FeatureNodes f, RestoreFeatures restore = RestoreFeatures::kOff) {
     GenerateOptions o;
     o.fit.feature_nodes = f;
     o.fit.retries.clear();
     o.fit.patch_pillows = PatchPillows::kNone;  // (with them, every node is held: above)
+    o.restore_features = restore;  // kOff: the fit's own result
     auto out = GenerateMesh(m, o, {});
     EXPECT_TRUE(out.ok()) << out.error().message;
     return out;
@@ -772,6 +775,22 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   EXPECT_FALSE(free_nodes->fit.features_held);
   EXPECT_LT(widest_gap(released->mesh), widest_gap(free_nodes->mesh));
   EXPECT_LE(FarthestInterfaceNode(released->mesh, c), 0.01);
+  // With RestoreFeatureNodes after the improvement stage (the default) the released nodes go
+  // back onto the rims where the hexes then stay at the bar: no more of them left off, the
+  // rims covered at least as closely, and the bars still met.
+  const auto restored = once(FeatureNodes::kReleaseWherePoor, RestoreFeatures::kAfterImprove);
+  ASSERT_TRUE(restored.ok());
+  EXPECT_EQ(restored->restore.tried, released->fit.feature_nodes_released);
+  EXPECT_GT(restored->restore.restored, 0u) << "of " << restored->restore.tried;
+  EXPECT_EQ(restored->fit.feature_nodes_released + restored->restore.restored, released->fit.feature_nodes_released);
+  EXPECT_LE(widest_gap(restored->mesh), widest_gap(released->mesh) + 1e-9);
+  double worst_restored = 1.0;
+  EXPECT_EQ(Inverted(restored->mesh, &worst_restored), 0u);
+  EXPECT_GE(worst_restored, 0.3);
+  EXPECT_NEAR(restored->quality.scaled_jacobian.min, worst_restored, 1e-12);
+  EXPECT_NEAR(restored->improve.min_sj_after, worst_restored, 1e-12);
+  EXPECT_EQ(testing::CheckConformity(restored->mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(restored->mesh, c), 0.01);
 }
 
 // An axis-aligned cylinder (the 2.5D method) whose fitted hexes ImproveQuality alone leaves
