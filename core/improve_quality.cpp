@@ -33,10 +33,10 @@ constexpr double kLevelStep = 0.05;
 constexpr std::size_t kBlock = 256;   // hexes per block of the kept minima
 // Line search along the gradient: from kFirstStep to kLastStep times the node's shortest edge,
 // halving; then the axis pattern at kPatternStep.
-constexpr double kFirstStep = 0.2, kLastStep = 0.005, kPatternStep = 0.02;
+constexpr double kFirstStep = 0.2, kLastStep = 0.005, kPatternStep = 0.02;   // a sweep whose moves all gain less ends the stage
 // The active set of a stuck node (ActiveSetDirection): the corner values within this band
 // of the local minimum or of the floor their hex must stay above (scaled Jacobian).
-constexpr double kActiveBand = 0.03;   // a sweep whose moves all gain less ends the stage
+constexpr double kActiveBand = 0.03;
 
 std::array<Eigen::Vector3d, 8> Corners(const HexMesh& mesh, std::size_t h) {
   std::array<Eigen::Vector3d, 8> p;
@@ -166,8 +166,7 @@ class NodeOptimizer {
       }
       if (collapsed) sj = 0.0;
       e.min = std::min(e.min, sj);
-      if ((l.sj0 >= target_ && sj < target_) || (l.sj_now >= level_ && sj < level_) || (l.sj_now > 0 && sj <= 0))
-        e.keeps_target = false;
+      if (sj < HeldFloor(l) || (l.sj_now > 0 && sj <= 0)) e.keeps_target = false;
     }
     double sum = 0;
     for (std::size_t i = 0; i < values_.size(); ++i) {
@@ -194,10 +193,7 @@ class NodeOptimizer {
     active_.clear();
     for (Local& l : local_) {
       l.p[l.at] = x;
-      double floor = -2.0;
-      if (l.sj0 >= target_) floor = target_;
-      if (l.sj_now >= level_) floor = std::max(floor, level_);
-      if (l.sj_now > 0) floor = std::max(floor, 0.0);
+      const double floor = std::max(HeldFloor(l), l.sj_now > 0 ? 0.0 : -2.0);
       for (const Affected& a : affected_[l.at]) {
         double q;
         Eigen::Vector3d g;
@@ -347,6 +343,16 @@ class NodeOptimizer {
     std::uint32_t lh = 0;  // local hex index
     bool collapsed = false;
   };
+
+  // The scaled Jacobian a move must not take the hex below (Eval::keeps_target): the target
+  // for a hex that was at or above it before the stage, the level for one at or above it
+  // before this move; -2 (none) otherwise. (A hex not inverted must also stay so.)
+  double HeldFloor(const Local& l) const {
+    double floor = -2.0;
+    if (l.sj0 >= target_) floor = target_;
+    if (l.sj_now >= level_) floor = std::max(floor, level_);
+    return floor;
+  }
 
   // The value of corner c of p (det of its three normalised frame edges) and, when g is given,
   // its gradient with respect to the moving node: the corner itself (edge == -1) or the far end

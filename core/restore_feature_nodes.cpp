@@ -33,17 +33,16 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
   };
   if (released.empty()) return finish();
   const double floor = std::min(options.bar, fig.min_sj_before);
-  // Which released nodes each hex has (few: a byte per hex marks the hexes having any).
-  std::vector<std::uint8_t> has(mesh.node_count(), 0);
-  for (const ReleasedFeatureNode& r : released) has[r.node] = 1;
+  // Which released nodes each hex has: per node its index into `released` (none: kNone).
+  constexpr std::uint32_t kNone = 0xffffffffu;
+  std::vector<std::uint32_t> index_of(mesh.node_count(), kNone);
+  for (std::uint32_t i = 0; i < released.size(); ++i) index_of[released[i].node] = i;
   std::vector<std::vector<std::uint32_t>> at_hex;  // per hex with any: the indices into `released`
   std::vector<std::uint32_t> hex_of;               // those hexes
   for (std::uint32_t h = 0; h < mesh.hex_count(); ++h) {
     std::vector<std::uint32_t> here;
     for (int c = 0; c < 8; ++c)
-      if (has[mesh.hexes[8 * h + c]])
-        for (std::uint32_t i = 0; i < released.size(); ++i)
-          if (released[i].node == mesh.hexes[8 * h + c]) here.push_back(i);
+      if (const std::uint32_t i = index_of[mesh.hexes[8 * h + c]]; i != kNone) here.push_back(i);
     if (!here.empty()) {
       hex_of.push_back(h);
       at_hex.push_back(std::move(here));
@@ -88,7 +87,7 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
     for (std::size_t k = 0; k < hex_of.size(); ++k)
       if (sj[hex_of[k]] < floor)
         for (std::uint32_t i : at_hex[k]) dropped += active[i] ? (active[i] = 0, 1) : 0;
-    if (dropped == 0) break;  // the poor hexes are elsewhere: no subset of these nodes helps
+    if (dropped == 0) break;  // the hexes left below hold none of the tried nodes: the next round would be this one
   }
   // 2. Those still released, one at a time (up to max_single), from the mesh as kept.
   int singles = 0;
