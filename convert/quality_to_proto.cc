@@ -59,6 +59,9 @@ v1::QualityReport QualityToProto(const QualityReport& quality, const std::string
   for (std::uint64_t n : refinement.leaves_per_level) pr->add_leaves_per_level(U32(n));
   pr->set_closure_refinements(U32(refinement.closure_refinements));
   pr->set_cap_side_refinements(U32(refinement.cap_side_refinements));
+  pr->set_thin_cell_refinements(U32(refinement.thin_cell_refinements));
+  pr->set_thin_templates_kept(U32(refinement.thin_templates_kept));
+  pr->set_thin_cell_hexes_refused(U32(refinement.thin_cell_hexes_refused));
   return out;
 }
 

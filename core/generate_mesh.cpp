@@ -233,6 +233,14 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
         (out.fit.solids > 0 ? "): near curved or slanted bodies the fitted padding layers can stay below it (finer bubbles along "
                               "their surfaces help); elsewhere very thin DRM intervals stretch the base cells"
                             : "): very thin DRM intervals stretch the base cells; fewer divisions there or moved planes (--drm) help"));
+  if (out.improve.hexes_below_target_after > 0 && out.refinement.thin_templates_kept > 0)
+    out.quality.warnings.push_back(
+        std::to_string(out.refinement.thin_templates_kept) +
+        " leaves in stretched base cells (a DRM interval thinner than half its cells' sides) kept transition "
+        "templates below scaled Jacobian " + Fixed(options.refine.thin_template_sj) + ": refining them away " +
+        "would have added at least " + std::to_string(out.refinement.thin_cell_hexes_refused) + " hexes, more than " +
+        std::to_string(static_cast<int>(std::lround(100 * options.refine.thin_cell_growth))) +
+        " % of the mesh or the element budget");
   for (std::size_t b = 0; b < out.recognition.solids.by_body.size(); ++b) {
     const PreparedSolid* solid = out.recognition.solids.by_body[b].get();
     if (solid == nullptr) continue;

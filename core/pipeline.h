@@ -100,10 +100,32 @@ enum class CapsOnSides {
   kAsPlanned,  // no refinement of its own
 };
 
+// Transition templates in a stretched base cell (a DRM interval much thinner than the base
+// size: a body's face half a cell from a domain side or from another body's face) are sheared
+// by the stretch: their diagonal edges cross the thin direction, and no node placement helps
+// (a box with its face 0.5 from the side of a 40^3 box at base size 4: min 0.095).
+enum class ThinCells {
+  kUngraded,   // leaves in base cells stretched beyond RefineOptions::thin_cell_aspect are split
+               // until none has a poor template (thin_template_sj), so the grading happens in
+               // the unstretched cells beside them; if that would add more than
+               // thin_cell_growth times the plan's hexes, the plan stays as it was (default)
+  kAsPlanned,  // no refinement of its own
+};
+
 struct RefineOptions {
   int max_level = 6;  // deepest 27-tree level below a base cell (size / 3^level)
   BalanceRule balance = BalanceRule::kVertex;
   CapsOnSides caps_on_sides = CapsOnSides::kUngraded;
+  ThinCells thin_cells = ThinCells::kUngraded;
+  // A base cell is stretched when its longest side exceeds this many times its shortest (a
+  // cube's templates reach scaled Jacobian 0.48; stretched by 2 in one axis, 0.29).
+  double thin_cell_aspect = 2.0;
+  // In stretched cells, a leaf is split when its template, on the leaf's box, has a hex below
+  // this scaled Jacobian (the improvement stage lifts milder ones; 0.24 at a stretch of 2.5).
+  double thin_template_sj = 0.25;
+  // The largest growth (added hexes / the plan's hexes) that refinement may cost; above it the
+  // plan is kept as it was (and a warning says so).
+  double thin_cell_growth = 0.5;
 };
 
 // Steps 3-4: the base grid and the balanced, template-closed 27-tree. Opaque to callers.
@@ -120,6 +142,12 @@ struct RefinementFigures {
   std::uint64_t estimated_hexes = 0;  // exact count BuildMesh will make
   std::uint64_t closure_refinements = 0;  // leaves split only to make template patterns legal
   std::uint64_t cap_side_refinements = 0;  // leaves split by CapsOnSides::kUngraded
+  std::uint64_t thin_cell_refinements = 0;  // leaves split by ThinCells::kUngraded
+  // When that refinement was refused (over thin_cell_growth or the budget): the leaves that
+  // keep their poor templates, and at least how many hexes it would have added (the rounds
+  // stop as soon as the tree's leaves alone pass the limit).
+  std::uint64_t thin_templates_kept = 0;
+  std::uint64_t thin_cell_hexes_refused = 0;
 };
 
 struct PlannedRefinement {

@@ -9,6 +9,7 @@
 #include "core/extrusion.h"
 #include "core/format.h"
 #include "core/hex_numbering.h"
+#include "core/quality.h"
 #include "core/refinement_plan.h"
 #include "core/transition_templates.h"
 
@@ -210,6 +211,85 @@ class Refiner {
     return splits;
   }
 
+  // ThinCells::kUngraded, before the splits: flags the base cells stretched beyond `aspect`
+  // (longest side / shortest); the split leaves in them are those whose template would have
+  // a hex below `template_sj`. Returns whether any cell is flagged.
+  bool FlagStretchedCells(double aspect, double template_sj) {
+    const auto& n = plan_.grid.n;
+    thin_template_sj_ = template_sj;
+    thin_.assign(static_cast<std::size_t>(n[0]) * n[1] * n[2], 0);
+    auto side = [&](int a, int c) { return plan_.grid.planes[a][c + 1] - plan_.grid.planes[a][c]; };
+    bool any = false;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const double s[3] = {side(0, i), side(1, j), side(2, k)};
+          if (std::max({s[0], s[1], s[2]}) > aspect * std::min({s[0], s[1], s[2]})) thin_[BaseIndex(i, j, k)] = any = true;
+        }
+    if (!any) thin_.clear();
+    return any;
+  }
+
+  // The leaves in flagged cells whose template has a hex below the flag's scaled Jacobian.
+  std::vector<std::pair<int, std::uint64_t>> PoorTemplatesInThinCells() const {
+    const auto& n = plan_.grid.n;
+    std::vector<std::pair<int, std::uint64_t>> found;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i)
+          if (thin_[BaseIndex(i, j, k)]) CollectMarkedLeaves(0, i, j, k, &found);
+    return found;
+  }
+
+  // The split counters, to restore with a saved plan when the refinement of stretched cells
+  // is refused.
+  std::uint64_t Counters() const { return side_splits_; }
+  void RestoreCounters(std::uint64_t side_splits) {
+    side_splits_ = side_splits;
+    fresh_.clear();
+    error_.reset();
+  }
+
+  // The tree's leaves: every split adds 26.
+  std::uint64_t LeafCount() const {
+    std::uint64_t split = 0;
+    for (const auto& keys : plan_.split_keys) split += keys.size();
+    return static_cast<std::uint64_t>(plan_.grid.n[0]) * plan_.grid.n[1] * plan_.grid.n[2] + 26 * split;
+  }
+
+  // ThinCells::kUngraded: splits the leaves in the flagged base cells whose template is poor
+  // (PoorTemplate), and, spreading from each split, the poor ones beside it in flagged cells;
+  // returns how many, or nullopt as soon as the tree has more than max_leaves leaves (each
+  // leaf makes at least one hex, so the caller's hex limit is exceeded then). The splits'
+  // balance can make coarser leaves in the flagged cells poor, hence the caller's rounds.
+  std::optional<std::uint64_t> SplitTransitionsInThinCells(std::vector<std::vector<std::uint64_t>>& work,
+                                                           std::uint64_t max_leaves) {
+    std::uint64_t leaves = LeafCount();
+    std::vector<std::pair<int, std::uint64_t>> stack = PoorTemplatesInThinCells();
+    std::uint64_t splits = 0;
+    while (!stack.empty()) {
+      const auto [level, key] = stack.back();
+      stack.pop_back();
+      const auto c = plan_.cell_packing.Unpack(key);
+      if (level >= plan_.levels || !IsLeaf(level, c[0], c[1], c[2])) continue;
+      if (!PoorTemplate(level, c[0], c[1], c[2]) || !SplitCell(level, key)) continue;
+      work[level].push_back(key);
+      ++splits;
+      leaves += 26;
+      if (leaves > max_leaves) return std::nullopt;
+      for (int d = 0; d < 27; ++d) {
+        const std::int64_t x = static_cast<std::int64_t>(c[0]) + d % 3 - 1;
+        const std::int64_t y = static_cast<std::int64_t>(c[1]) + (d / 3) % 3 - 1;
+        const std::int64_t z = static_cast<std::int64_t>(c[2]) + d / 9 - 1;
+        if (IsLeaf(level, x, y, z) && InThinCell(level, x, y, z)) stack.emplace_back(level, plan_.CellKey(x, y, z));
+      }
+      if (level + 1 < plan_.levels)
+        for (int d = 0; d < 27; ++d)
+          stack.emplace_back(level + 1, plan_.CellKey(3 * c[0] + d % 3, 3 * c[1] + (d / 3) % 3, 3 * c[2] + d / 9));
+    }
+    return splits;
+  }
+
   // Exact hex count of the closed tree: the sum of its leaves' template sizes.
   std::uint64_t CountHexes() const {
     std::uint64_t count = 0;
@@ -283,6 +363,41 @@ class Refiner {
       return;
     }
     if (LeafCornerMask(plan_, level, i, j, k) != 0) out->emplace_back(level, plan_.CellKey(i, j, k));
+  }
+
+  std::size_t BaseIndex(int i, int j, int k) const {
+    return static_cast<std::size_t>(i) + plan_.grid.n[0] * (static_cast<std::size_t>(j) + static_cast<std::size_t>(plan_.grid.n[1]) * k);
+  }
+
+  bool InThinCell(int level, std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const std::int64_t s = static_cast<std::int64_t>(Pow3(level));
+    return thin_[BaseIndex(static_cast<int>(i / s), static_cast<int>(j / s), static_cast<int>(k / s))] != 0;
+  }
+
+  // The leaves below cell (level, i, j, k) that can be split and have a corner mark.
+  void CollectMarkedLeaves(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
+                           std::vector<std::pair<int, std::uint64_t>>* out) const {
+    if (plan_.IsSplit(level, i, j, k)) {
+      for (int c = 0; c < 27; ++c) CollectMarkedLeaves(level + 1, 3 * i + c % 3, 3 * j + (c / 3) % 3, 3 * k + c / 9, out);
+      return;
+    }
+    if (level < plan_.levels && PoorTemplate(level, i, j, k)) out->emplace_back(level, plan_.CellKey(i, j, k));
+  }
+
+  // Whether the leaf's template, on its cell's box, has a hex below thin_template_sj_ (a leaf
+  // without transitions is one box: never).
+  bool PoorTemplate(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
+    const std::uint8_t mask = LeafCornerMask(plan_, level, i, j, k);
+    if (mask == 0) return false;
+    Eigen::Vector3d lo, hi;
+    CellBox(plan_, level, i, j, k, &lo, &hi);
+    const Eigen::Vector3d scale = (hi - lo) / kTemplateGrid;
+    for (const LocalHex& h : TemplateHexes(mask)) {
+      std::array<Eigen::Vector3d, 8> p;
+      for (int c = 0; c < 8; ++c) p[c] = Eigen::Vector3d(h.corner[c][0], h.corner[c][1], h.corner[c][2]).cwiseProduct(scale);
+      if (ScaledJacobian(p) < thin_template_sj_) return true;
+    }
+    return false;
   }
 
   bool Fail(Error e) {
@@ -438,6 +553,8 @@ class Refiner {
   const RunContext& ctx_;
   std::uint64_t leaves_ = 0;
   std::uint64_t side_splits_ = 0;  // SplitTransitionsOnSide's, each adding 26 leaves
+  std::vector<std::uint8_t> thin_;  // per base cell (x fastest): kept free of poor templates
+  double thin_template_sj_ = 0.0;
   std::vector<std::pair<int, std::uint64_t>> fresh_;
   std::optional<Error> error_;
   // The bubble grid (IndexBubbles).
@@ -476,6 +593,12 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
                                          const RefineOptions& options, std::uint64_t max_elements,
                                          const RunContext& ctx) {
   const std::uint64_t budget = max_elements == 0 ? kDefaultMaxElements : max_elements;
+  if (!(options.thin_cell_aspect >= 1.0) || !std::isfinite(options.thin_cell_aspect))
+    return InvalidArgument("refine thin cell aspect must be a finite number >= 1 (got " + Num(options.thin_cell_aspect) + ")");
+  if (!(options.thin_template_sj >= 0.0 && options.thin_template_sj <= 1.0))
+    return InvalidArgument("refine thin template scaled Jacobian must be in [0, 1] (got " + Num(options.thin_template_sj) + ")");
+  if (!(options.thin_cell_growth >= 0.0) || !std::isfinite(options.thin_cell_growth))
+    return InvalidArgument("refine thin cell growth must be a finite number >= 0 (got " + Num(options.thin_cell_growth) + ")");
   const DividedModel& drm = recognition.drm;
   auto plan = RefinementPlanPtr(new RefinementPlan);
   BaseGrid& grid = plan->grid;
@@ -578,33 +701,79 @@ Result<PlannedRefinement> PlanRefinement(const Model& model, const Recognition& 
   for (int l = 0; l < levels; ++l) work[l] = plan->split_keys[l];
   refiner.Balance(work);
   int pass = 0;
-  auto close = [&]() -> Status {
+  // Closes the tree: true when done, false when it was stopped because the tree passed
+  // max_leaves leaves (0: no limit).
+  auto close = [&](RefinementFigures& f, std::uint64_t max_leaves) -> Result<bool> {
     for (;; ++pass) {
       if (ctx.cancelled()) return Cancelled("cancelled during refinement");
       ctx.report("refine", std::min(0.95, 0.5 + 0.05 * pass), "closing template patterns");
       const std::uint64_t splits = refiner.ClosurePass(work, pass == 0);
-      if (splits == 0) return {};
-      fig.closure_refinements += splits;
+      if (splits == 0) return true;
+      f.closure_refinements += splits;
       refiner.Balance(work);
+      if (max_leaves > 0 && refiner.LeafCount() > max_leaves) return false;
     }
   };
-  if (Status s = close(); !s) return s.error();
-  if (options.caps_on_sides == CapsOnSides::kUngraded) {
-    // Until no leaf at such a cap has a transition: each round's splits, balanced and closed,
-    // can mark the leaves beside them (the grading moves away from the rim, or inward along
-    // the axis).
-    const std::vector<CapOnSide> caps = CapsOnDomainSides(recognition.solids, model.domain.box);
-    for (bool again = !caps.empty(); again;) {
+  if (Result<bool> s = close(fig, 0); !s) return s.error();
+  // Each round's splits, balanced and closed, can mark the leaves beside them (the grading
+  // moves away from the rim, or inward along the axis, or out of the stretched cells).
+  std::vector<CapOnSide> caps;
+  if (options.caps_on_sides == CapsOnSides::kUngraded) caps = CapsOnDomainSides(recognition.solids, model.domain.box);
+  // Returns false when a round failed (error in the refiner); a cancel is returned at once.
+  auto rounds = [&](bool thin, std::uint64_t max_leaves, RefinementFigures& f) -> Result<bool> {
+    for (bool again = !caps.empty() || thin; again;) {
       again = false;
       for (const CapOnSide& cap : caps) {
         const std::optional<std::uint64_t> splits = refiner.SplitTransitionsOnSide(cap, work);
-        if (!splits) return refiner.error();
-        fig.cap_side_refinements += *splits;
+        if (!splits) return false;
+        f.cap_side_refinements += *splits;
+        again = again || *splits > 0;
+      }
+      if (thin) {
+        const std::optional<std::uint64_t> splits = refiner.SplitTransitionsInThinCells(work, max_leaves);
+        if (!splits) return false;
+        f.thin_cell_refinements += *splits;
         again = again || *splits > 0;
       }
       if (!again) break;
       refiner.Balance(work);
-      if (Status s = close(); !s) return s.error();
+      const Result<bool> closed = close(f, thin ? max_leaves : 0);
+      if (!closed.ok() || !*closed) return closed;
+      if (thin && refiner.LeafCount() > max_leaves) return false;
+    }
+    return true;
+  };
+  // Until no leaf at a cap on a domain side has a transition template.
+  if (Result<bool> ok = rounds(false, 0, fig); !ok) {
+    return ok.error();
+  } else if (!*ok) {
+    return refiner.error();
+  }
+  // Then until no leaf in a stretched base cell has a poor one, unless that costs more than
+  // thin_cell_growth times the hexes (or the budget): then the plan is restored and the
+  // leaves keep their templates.
+  if (options.thin_cells == ThinCells::kUngraded &&
+      refiner.FlagStretchedCells(options.thin_cell_aspect, options.thin_template_sj)) {
+    const std::uint64_t before = refiner.CountHexes();
+    const std::vector<detail::FlatKeySet> split = plan->split, corners = plan->corners;
+    const std::vector<std::vector<std::uint64_t>> split_keys = plan->split_keys;
+    const auto counters = refiner.Counters();
+    RefinementFigures f = fig;
+    const double limit = std::min((1 + options.thin_cell_growth) * static_cast<double>(before), static_cast<double>(budget));
+    Result<bool> ok = rounds(true, static_cast<std::uint64_t>(limit), f);
+    if (!ok) return ok.error();
+    // Stopped early, the tree's leaves bound the hexes it would have made from below.
+    const std::uint64_t after = *ok ? refiner.CountHexes() : refiner.LeafCount();
+    if (*ok && static_cast<double>(after) <= limit) {
+      fig = f;
+    } else {
+      plan->split = split;
+      plan->corners = corners;
+      plan->split_keys = split_keys;
+      refiner.RestoreCounters(counters);
+      for (auto& list : work) list.clear();
+      fig.thin_templates_kept = refiner.PoorTemplatesInThinCells().size();
+      fig.thin_cell_hexes_refused = after > before ? after - before : 0;
     }
   }
   const std::uint64_t hexes = refiner.CountHexes();

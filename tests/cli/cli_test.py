@@ -402,6 +402,31 @@ def case_quality_target(c):
             f"material volumes moved: {dv} vs {tv}")
 
 
+def case_thin_interval(c):
+    """A box whose face lies 0.5 from a domain side of the 40^3 air box at base size 4: its DRM
+    interval makes base cells of 0.5 x 3.6 x 3.9, whose transition templates stayed at scaled
+    Jacobian 0.095 after improvement. The refinement splits them until none is left there
+    (core RefineOptions::thin_cells): the verifier recomputes every hex's scaled Jacobian and
+    the materials' volumes from the .msh and checks them against the model and the report."""
+    model = {"name": "box near a side",
+             "domain": {"box": {"min": {"x": -20, "y": -20, "z": -20}, "max": {"x": 20, "y": 20, "z": 20}},
+                        "material": 1, "name": "air"},
+             "bodies": [{"name": "iron", "material": 2,
+                         "box": {"min": {"x": -19.5, "y": -4.3, "z": -3.7}, "max": {"x": 5.2, "y": 4.1, "z": 4.4}}}],
+             "density": {"baseSize": 4, "bubbles": [{"center": {"x": 0, "y": 0, "z": 0}, "radius": 16, "size": 1.5}]}}
+    path = c.write_json("thin.json", model)
+    msh, stats = c.path("thin.msh"), c.path("thin.stats.json")
+    r = c.run(["mesh", path, "--local", "-q", "-o", msh, "--stats-json", stats])
+    if not c.check(r.returncode == 0, f"exit {r.returncode}: {r.stderr.strip()}"):
+        return
+    c.verify([msh], path, stats, extra=["--min-sj", "0.3"])
+    s = json.load(open(stats))
+    ref = s.get("refinement", {})
+    c.check(ref.get("thin_cell_refinements", 0) > 0 and ref.get("thin_templates_kept", 0) == 0,
+            f"refinement figures {ref}")
+    c.check(not any("stretch" in w for w in s.get("warnings", [])), f"warnings {s.get('warnings')}")
+
+
 def case_bad_quality_target(c):
     """A quality target outside [0.05, 0.6]: exit 65 naming the field, before any meshing, and
     no file written."""
@@ -560,6 +585,7 @@ CASES = {
     "unwritable_dir": case_unwritable_dir,
     "quality_target": case_quality_target,
     "bad_quality_target": case_bad_quality_target,
+    "thin_interval": case_thin_interval,
     "drm_roundtrip": case_drm_roundtrip,
     "file_path_resolution": case_file_path_resolution,
 }

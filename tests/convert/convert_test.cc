@@ -635,6 +635,9 @@ TEST(QualityToProto, CopiesEveryFigureAndPrintsSnakeCaseNumbers) {
   ref.leaves_per_level = {8};
   ref.closure_refinements = 0;
   ref.cap_side_refinements = 3;
+  ref.thin_cell_refinements = 11;
+  ref.thin_templates_kept = 12;
+  ref.thin_cell_hexes_refused = 13;
   LostVolume lost{"coil", 1, 100.0, 99.0};
 
   const v1::QualityReport p = QualityToProto(q, "cube", {lost}, ref);
@@ -658,6 +661,9 @@ TEST(QualityToProto, CopiesEveryFigureAndPrintsSnakeCaseNumbers) {
   ASSERT_EQ(p.refinement().base_cells_size(), 3);
   EXPECT_EQ(p.refinement().leaves(), 8u);
   EXPECT_EQ(p.refinement().cap_side_refinements(), 3u);
+  EXPECT_EQ(p.refinement().thin_cell_refinements(), 11u);
+  EXPECT_EQ(p.refinement().thin_templates_kept(), 12u);
+  EXPECT_EQ(p.refinement().thin_cell_hexes_refused(), 13u);
 
   const std::string json = ToJson(p, JsonNames::kProtoNames);
   for (const char* key : {"\"boundary_quads\": 24", "\"inner_nodes\": 1", "\"eps_t\": 0", "\"below_0_2\": 0",

@@ -18,10 +18,15 @@ namespace {
 
 // The mesh as BuildMesh makes it (the stages called directly, so that whatever GenerateMesh
 // does after BuildMesh is not applied).
+// Built with the stretched cells' templates as planned (ThinCells::kAsPlanned): the stage
+// must raise them where the refinement does not remove them (a stretch below
+// RefineOptions::thin_cell_aspect, or a refinement over its growth limit).
 HexMesh Built(const Model& m) {
   auto rec = RecognizeShapes(m, {}, {});
   EXPECT_TRUE(rec.ok()) << rec.error().message;
-  auto plan = PlanRefinement(m, *rec, {}, kDefaultMaxElements, {});
+  RefineOptions as_planned;
+  as_planned.thin_cells = ThinCells::kAsPlanned;
+  auto plan = PlanRefinement(m, *rec, as_planned, kDefaultMaxElements, {});
   EXPECT_TRUE(plan.ok()) << plan.error().message;
   auto mesh = BuildMesh(m, *plan, {});
   EXPECT_TRUE(mesh.ok()) << mesh.error().message;
