@@ -82,6 +82,7 @@ v1::QualityReport QualityToProto(const MeshResult& result, const std::string& na
   pi->set_hexes_below_target_before(U32(f.hexes_below_target_before));
   pi->set_hexes_below_target_after(U32(f.hexes_below_target_after));
   pi->set_nodes_moved(U32(f.nodes_moved));
+  pi->set_surface_nodes(U32(f.surface_nodes));
 
   const FitFigures& fit = result.fit;
   v1::FitStats* pf = out.mutable_fit();

@@ -68,6 +68,7 @@ Result<FitFigures> Fitter::Run() {
   Incidence inc(mesh_.hexes, mesh_.node_count());
   RebuildQuads(inc);
   Measure(inc);
+  CollectSurfaceNodes(inc);
   fig_.features_held = fig_.feature_nodes_released == 0;  // set by ReturnToEdges alone
   fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ctx_.report("fit", 1.0, "done");

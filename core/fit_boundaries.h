@@ -221,6 +221,14 @@ struct ReleasedFeatureNode {
   Eigen::Vector3d on_edge = Eigen::Vector3d::Zero();
 };
 
+// An interface node inside one curved solid's smooth surface (off its sharp edges, the
+// domain sides and the rectilinear interfaces): the improvement stage may slide it on that
+// surface (GenerateMesh passes these to ImproveQuality).
+struct SurfaceNode {
+  std::uint32_t node = 0;
+  int body = 0;  // index into Model::bodies of the solid whose surface it lies on
+};
+
 struct FitFigures {
   std::uint64_t solids = 0;              // non-rectilinear bodies fitted
   std::uint64_t hexes_relabelled = 0;    // hexes whose material changed in step 1
@@ -246,6 +254,7 @@ struct FitFigures {
   // the other settings (kFree lets every one go: features_held is then false).
   std::uint64_t feature_nodes_released = 0;
   std::vector<ReleasedFeatureNode> released_nodes;  // those nodes (as many as counted above)
+  std::vector<SurfaceNode> surface_nodes;  // sorted by node; the released ones are not among them
   // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
   // second fit after ImproveQuality left hexes inverted).
   bool extruded_untangled = false;

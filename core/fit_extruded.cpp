@@ -4,6 +4,21 @@
 
 namespace hexmesh::fit_detail {
 
+bool Fitter::InGapToSide(const Extrusion& e, double c, const std::array<Eigen::Vector3d, 8>& corners) const {
+  const int a = e.axis;
+  const Box& dom = model_.domain.box;
+  double gap;
+  if (c < e.low && c > dom.min[a]) gap = e.low - dom.min[a];
+  else if (c > e.high && c < dom.max[a]) gap = dom.max[a] - e.high;
+  else return false;
+  Eigen::Vector3d lo = corners[0], hi = corners[0];
+  for (const Eigen::Vector3d& p : corners) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  double wide = 0;
+  for (int k = 0; k < 3; ++k)
+    if (k != a) wide = std::max(wide, hi[k] - lo[k]);
+  return gap < wide;
+}
+
 void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
   const PreparedSolid& solid = *SolidOf(body);
   const SolidIndex& index = *solid.index;
@@ -40,7 +55,7 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
       }
       c /= 8.0;
       const double ext = hi - lo;
-      if (!(c[a] > e.low - reach * ext && c[a] < e.high + reach * ext)) continue;
+      if (!(c[a] > e.low - reach * ext && c[a] < e.high + reach * ext) && !InGapToSide(e, c[a], corners)) continue;
       // Past the caps, a transition template's hex stays out: its faces are slanted, and a
       // sheet along them folds its padding (caps in a graded region of the 27-tree).
       if (tapered && (c[a] < e.low || c[a] > e.high) && !CornersOnTheirBounds(corners)) continue;
@@ -127,9 +142,16 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
     // Past the caps the move tapers off: the full way on the cap planes (their rims stay
     // round), none from one local size beyond them on (a node moved the full way there
     // makes a fin of the hex that has three corners on the walls' extension).
+    // Between a cap and a domain side less than a local size from it, the move does not
+    // taper: tapered, the hexes of that thin gap shear by the difference across their thin
+    // layers (a cylinder's cap 0.5 from the side: 0.194 after improvement); moved the full
+    // way they are the cap's quads extruded to the side, as for a cap on the side.
     const Eigen::Vector3d p = Pos(mesh_.xyz, v);
     const double beyond = std::max(e.low - p[a], p[a] - e.high);
-    if (tapered && beyond > 0) target[i] = p + std::max(0.0, 1.0 - beyond / LocalSize(v)) * (target[i] - p);
+    const Box& dom = model_.domain.box;
+    const double gap = p[a] < e.low ? e.low - dom.min[a] : dom.max[a] - e.high;
+    if (tapered && beyond > 0 && !(gap < LocalSize(v)))
+      target[i] = p + std::max(0.0, 1.0 - beyond / LocalSize(v)) * (target[i] - p);
     MoveNode(v, target[i]);
     fig_.feature_nodes += feature[i];
     if (target[i][a] >= e.low && target[i][a] <= e.high) projected_[v] = body;

@@ -109,18 +109,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
     if (one) return Freedom::kFree;
     auto pr = projected_.find(v);
     if (pr == projected_.end() || !slides[pr->second]) return Freedom::kFixed;
-    if (outline_corner_nodes_.count(v)) return Freedom::kFixed;  // the 2.5D outline's corners are kept
-    if (Constraints(inc, v, nullptr).count > 0) return Freedom::kFixed;
-    // Only nodes of one solid's surface: every interface face at v is that solid's.
-    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
-      for (int f = 0; f < 6; ++f) {
-        const FaceKey q = FaceNodes(mesh_.hexes, *it, f);
-        if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
-        const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, *it, f);
-        if (o == kNone || mesh_.hex_material[o] == mesh_.hex_material[*it]) continue;
-        if (std::max(OwnerConst(*it), OwnerConst(o)) != pr->second) return Freedom::kFixed;
-      }
-    return Freedom::kOnSurface;
+    return OnlyOnSurfaceOf(inc, v, pr->second) ? Freedom::kOnSurface : Freedom::kFixed;
   };
   for (int round = 0; round < 2; ++round) {
     std::vector<std::uint32_t> work;
@@ -208,6 +197,38 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
     }
     if (!gained_any) break;
   }
+}
+
+bool Fitter::OnlyOnSurfaceOf(const Incidence& inc, std::uint32_t v, int solid) const {
+  if (outline_corner_nodes_.count(v)) return false;  // the 2.5D outline's corners are kept
+  if (Constraints(inc, v, nullptr).count > 0) return false;
+  for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+    for (int f = 0; f < 6; ++f) {
+      const FaceKey q = FaceNodes(mesh_.hexes, *it, f);
+      if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+      const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, *it, f);
+      if (o == kNone || mesh_.hex_material[o] == mesh_.hex_material[*it]) continue;
+      if (std::max(OwnerConst(*it), OwnerConst(o)) != solid) return false;
+    }
+  return true;
+}
+
+void Fitter::CollectSurfaceNodes(const Incidence& inc) {
+  fig_.surface_nodes.clear();
+  const Box& dom = model_.domain.box;
+  for (const auto& [v, solid] : projected_) {
+    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+    bool on_box = false;
+    for (int a = 0; a < 3; ++a) on_box = on_box || p[a] == dom.min[a] || p[a] == dom.max[a];
+    if (on_box || released_.count(v)) continue;
+    if (const auto on = on_patches_.find(v); on != on_patches_.end() && on->second.size() >= 2) continue;
+    bool mixed = false;
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && !mixed; ++it)
+      mixed = mesh_.hex_material[*it] != mesh_.hex_material[*inc.begin(v)];
+    if (mixed && OnlyOnSurfaceOf(inc, v, solid)) fig_.surface_nodes.push_back({v, solid});
+  }
+  std::sort(fig_.surface_nodes.begin(), fig_.surface_nodes.end(),
+            [](const SurfaceNode& a, const SurfaceNode& b) { return a.node < b.node; });
 }
 
 }  // namespace hexmesh::fit_detail

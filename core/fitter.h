@@ -292,6 +292,12 @@ class Fitter {
   Status Label();
 
   // Mean length of the hex edges at node v, as built: the local size.
+  // Whether a hex as built (centre coordinate c along the extrusion's axis) lies between one
+  // of the extrusion's caps and the domain side across the axis beyond it, with that gap
+  // narrower than the hex is wide (a cap a fraction of a cell from the side): the sheet runs
+  // on to the side there.
+  bool InGapToSide(const Extrusion& e, double c, const std::array<Eigen::Vector3d, 8>& corners) const;
+
   double LocalSize(std::uint32_t v);
 
   // Moves node v to q, its local size taken first (it is measured on the mesh as built).
@@ -597,6 +603,13 @@ class Fitter {
   // retry_below (or no worse than they were), two passes in node order; the edge nodes left
   // off their edge are counted (FitFigures::feature_nodes_released). Corners are not moved.
   void ReturnToEdges();
+  // Whether node v (projected onto `solid`) lies inside that solid's surface alone: not an
+  // outline corner of the 2.5D method, on no domain side, rectilinear interface or exact
+  // plane of the solid (Constraints), and every interface face at v is the solid's.
+  bool OnlyOnSurfaceOf(const Incidence& inc, std::uint32_t v, int solid) const;
+  // FitFigures::surface_nodes: the projected nodes OnlyOnSurfaceOf their solid that are on
+  // no sharp edge (fewer than two patches) and were not released from one.
+  void CollectSurfaceNodes(const Incidence& inc);
 
   // Descent on the nodes of the touched hexes below untangle_below; the surface nodes of the
   // bodies in `sliding` slide along their surfaces (feature nodes along their edges).

@@ -104,7 +104,23 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                   std::to_string(fitted->padding_hexes) + " padding hexes, min scaled Jacobian " +
                                   Fixed(fitted->min_sj_after_fit));
   }
-  auto improved = ImproveQuality(mesh.value(), options.improve, ctx);
+  // The fitted nodes inside the curved solids' surfaces slide on them (their tessellations).
+  auto surface_slides = [&](const FitFigures& f) {
+    SurfaceSlides slides;
+    for (const SurfaceNode& n : f.surface_nodes) {
+      slides.nodes.push_back(n.node);
+      slides.surface.push_back(n.body);
+    }
+    slides.project = [&solids = recognition.solids](int body, const Eigen::Vector3d& p, Eigen::Vector3d* on,
+                                                     Eigen::Vector3d* normal) {
+      const SurfacePoint sp = solids.by_body[static_cast<std::size_t>(body)]->index->Closest(p);
+      *on = sp.point;
+      *normal = sp.normal;
+    };
+    return slides;
+  };
+  SurfaceSlides slides = surface_slides(*fitted);
+  auto improved = ImproveQuality(mesh.value(), options.improve, ctx, &slides);
   if (!improved) return improved.error();
   clock.Lap("improve");
   if (options.extruded_refit == ExtrudedRefit::kWhenPoor && fitted->solids > 0 &&
@@ -122,7 +138,8 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     auto refitted = FitBoundaries(*built, model, recognition.solids, again, ctx);
     if (!refitted) return refitted.error();
     clock.Lap("fit");
-    auto reimproved = ImproveQuality(*built, options.improve, ctx);
+    SurfaceSlides reslides = surface_slides(*refitted);
+    auto reimproved = ImproveQuality(*built, options.improve, ctx, &reslides);
     if (!reimproved) return reimproved.error();
     const std::uint64_t attempts = fitted->attempts + refitted->attempts;  // both fits count
     const double seconds = fitted->seconds + refitted->seconds;
@@ -240,7 +257,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
         "templates below scaled Jacobian " + Fixed(options.refine.thin_template_sj) + ": refining them away " +
         "would have added at least " + std::to_string(out.refinement.thin_cell_hexes_refused) + " hexes, more than " +
         std::to_string(static_cast<int>(std::lround(100 * options.refine.thin_cell_growth))) +
-        " % of the mesh or the element budget");
+        " % of the mesh or the element budget (the hexes below the target may lie elsewhere)");
   for (std::size_t b = 0; b < out.recognition.solids.by_body.size(); ++b) {
     const PreparedSolid* solid = out.recognition.solids.by_body[b].get();
     if (solid == nullptr) continue;

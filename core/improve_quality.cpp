@@ -26,7 +26,9 @@ namespace {
 
 constexpr std::uint32_t kNone = 0xffffffffu;
 // How a work node may move: not at all, freely, or within the plane normal to x, y or z.
-constexpr std::int8_t kFixed = 0, kFree = 1, kSlideX = 2;
+constexpr std::int8_t kFixed = 0, kFree = 1, kSlideX = 2, kOnSurface = 5;  // kSlideX + axis: 2, 3, 4
+// A step on a curved surface is refused when the normal turns by more than 30 degrees.
+constexpr double kSurfaceTurnCos = 0.8660254037844386;
 constexpr double kSoftBeta = 30.0;  // soft-min sharpness over corner values in [-1, 1]
 constexpr double kMinGain = 1e-4;
 constexpr double kLevelStep = 0.05;
@@ -101,8 +103,8 @@ std::array<Affected, 4> AffectedCorners(int c) {
 
 class NodeOptimizer {
  public:
-  NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target, Ascent ascent)
-      : mesh_(mesh), nb_(nb), target_(target), level_(target), ascent_(ascent), cur_(nb.sj0) {
+  NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target, Ascent ascent, const SurfaceSlides* slides)
+      : mesh_(mesh), nb_(nb), target_(target), level_(target), ascent_(ascent), slides_(slides), cur_(nb.sj0) {
     for (int c = 0; c < 8; ++c) affected_[c] = AffectedCorners(c);
   }
 
@@ -230,10 +232,32 @@ class NodeOptimizer {
   // Up to `steps` accepted moves of work node w; returns the gain in its local minimum (0 when
   // it did not move; a move may also raise only the soft-min, then the gain is 0 too).
   // `frozen`: the axis along which the node must not move (it slides in that plane), or -1.
-  double Improve(std::size_t w, int frozen, int steps, bool* moved_any) {
+  // `surface`: the curved surface (SurfaceSlides) the node slides on, or -1.
+  double Improve(std::size_t w, int frozen, int surface, int steps, bool* moved_any) {
     const std::uint32_t node = nb_.work[w];
     Load(w);
     Eigen::Vector3d x = mesh_.node(node);
+    // On a curved surface: steps in the tangent plane at x, put back on the surface (and
+    // refused where the normal turns too far: across a rounded edge, or onto another side).
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    auto update_normal = [&]() {
+      Eigen::Vector3d on;
+      slides_->project(surface, x, &on, &normal);
+    };
+    if (surface >= 0) update_normal();
+    auto tangential = [&](Eigen::Vector3d d) {
+      if (surface >= 0) d -= d.dot(normal) * normal;
+      return d;
+    };
+    auto put = [&](const Eigen::Vector3d& q, Eigen::Vector3d* out) {
+      if (surface < 0) {
+        *out = q;
+        return true;
+      }
+      Eigen::Vector3d n;
+      slides_->project(surface, q, out, &n);
+      return n.dot(normal) >= kSurfaceTurnCos && out->allFinite();
+    };
     // Length scale: the shortest edge leaving the node.
     double h = std::numeric_limits<double>::infinity();
     for (const Local& l : local_)
@@ -247,7 +271,7 @@ class NodeOptimizer {
     for (int step = 0; step < steps; ++step) {
       if (!has_grad) now = Evaluate(x, true);
       bool moved = false;
-      Eigen::Vector3d grad = now.grad;
+      Eigen::Vector3d grad = tangential(now.grad);
       if (frozen >= 0) grad[frozen] = 0.0;
       // Two directions, each with a backtracking line search on the true minimum: the
       // soft-min's gradient, and the least-norm direction of the active corners' gradients
@@ -255,7 +279,8 @@ class NodeOptimizer {
       // better of the two first accepted steps is taken.
       auto search = [&](const Eigen::Vector3d& dir, Eigen::Vector3d* to, Eval* got) {
         for (double t = kFirstStep * h; t > kLastStep * h; t *= 0.5) {
-          const Eigen::Vector3d cand = x + t * dir;
+          Eigen::Vector3d cand;
+          if (!put(x + t * dir, &cand)) continue;
           const Eval e = Evaluate(cand, false);
           if (Better(now, e)) {
             *to = cand;
@@ -269,8 +294,10 @@ class NodeOptimizer {
       Eval e1, e2;
       const double gn = grad.norm();
       const bool by_soft = gn > 0 && std::isfinite(gn) && search(grad / gn, &x1, &e1);
-      const Eigen::Vector3d active_dir = ascent_ == Ascent::kSoftMinAndActiveSet ? ActiveSetDirection(x, frozen, now.min)
-                                                                                 : Eigen::Vector3d::Zero();
+      Eigen::Vector3d active_dir = ascent_ == Ascent::kSoftMinAndActiveSet ? tangential(ActiveSetDirection(x, frozen, now.min))
+                                                                           : Eigen::Vector3d::Zero();
+      if (surface >= 0 && active_dir.norm() > 1e-12) active_dir.normalize();
+      else if (surface >= 0) active_dir.setZero();
       const bool by_active = active_dir.squaredNorm() > 0 && search(active_dir, &x2, &e2);
       if (by_soft || by_active) {
         const bool take_active = by_active && (!by_soft || Better(e1, e2));
@@ -283,11 +310,21 @@ class NodeOptimizer {
         const double t = kPatternStep * h;
         Eval best = now;
         Eigen::Vector3d best_x = x;
+        // On a curved surface, along two directions of its tangent plane instead.
+        Eigen::Vector3d dirs[3] = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+        if (surface >= 0) {
+          int least = 0;
+          for (int a = 1; a < 3; ++a)
+            if (std::abs(normal[a]) < std::abs(normal[least])) least = a;
+          dirs[0] = normal.cross(Eigen::Vector3d::Unit(least)).normalized();
+          dirs[1] = normal.cross(dirs[0]);
+          dirs[2].setZero();
+        }
         for (int a = 0; a < 3; ++a)
           for (double sgn : {1.0, -1.0}) {
-            if (a == frozen) continue;
-            Eigen::Vector3d cand = x;
-            cand[a] += sgn * t;
+            if (a == frozen || dirs[a].squaredNorm() == 0) continue;
+            Eigen::Vector3d cand;
+            if (!put(x + sgn * t * dirs[a], &cand)) continue;
             const Eval e = Evaluate(cand, false);
             if (Better(best, e)) {
               best = e;
@@ -303,6 +340,7 @@ class NodeOptimizer {
       }
       if (!moved) break;
       ++made;
+      if (surface >= 0) update_normal();
     }
     if (made > 0) {
       for (int a = 0; a < 3; ++a)
@@ -396,6 +434,7 @@ class NodeOptimizer {
   double target_;
   double level_;
   Ascent ascent_;
+  const SurfaceSlides* slides_;
   std::array<std::array<Affected, 4>, 8> affected_{};
   std::vector<double> cur_;  // per local hex: its scaled Jacobian now
   std::vector<Local> local_;
@@ -404,9 +443,9 @@ class NodeOptimizer {
   std::vector<Eigen::Vector3d> active_;  // ActiveSetDirection's gradients
 };
 
-}  // namespace
-
-Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx) {
+// One run of the stage; `slides` null: the curved surfaces' nodes stay put.
+Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
+                                   const SurfaceSlides* slides) {
   const auto t0 = std::chrono::steady_clock::now();
   ImproveFigures fig;
   fig.target_min_sj = options.target_min_sj;
@@ -542,6 +581,8 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   }
   mark = {};
   std::vector<std::int8_t> motion(nb.work.size(), kFixed);
+  const bool slide_on_surfaces = slides != nullptr && !slides->nodes.empty() && slides->project;
+  std::vector<int> surface_of(slide_on_surfaces ? nb.work.size() : 0, -1);
   for (std::size_t w = 0; w < nb.work.size(); ++w) {
     const std::uint32_t b = nb.offset[w], e = nb.offset[w + 1];
     if (b == e) continue;
@@ -559,12 +600,19 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
       if (!mixed && box_axes == 0) motion[w] = kFree;
     } else if (plane[w] >= 0 && options.boundary_nodes == BoundaryNodes::kSlideInPlane && (box_axes == 0 || (box_axes == 1 && box_axis == plane[w]))) {
       motion[w] = static_cast<std::int8_t>(kSlideX + plane[w]);
+    } else if (slide_on_surfaces && mixed && box_axes == 0) {
+      const auto it = std::lower_bound(slides->nodes.begin(), slides->nodes.end(), nb.work[w]);
+      if (it != slides->nodes.end() && *it == nb.work[w]) {
+        motion[w] = kOnSurface;
+        surface_of[w] = slides->surface[static_cast<std::size_t>(it - slides->nodes.begin())];
+      }
     }
   }
   std::vector<std::uint32_t> order;
   for (std::size_t w = 0; w < nb.work.size(); ++w)
     if (motion[w] != kFixed) order.push_back(static_cast<std::uint32_t>(w));
-  for (std::uint32_t w : order) (motion[w] == kFree ? fig.free_nodes : fig.sliding_nodes) += 1;
+  for (std::uint32_t w : order)
+    (motion[w] == kFree ? fig.free_nodes : motion[w] == kOnSurface ? fig.surface_nodes : fig.sliding_nodes) += 1;
   std::vector<double> start_xyz(3 * order.size());
   for (std::size_t i = 0; i < order.size(); ++i)
     for (int a = 0; a < 3; ++a) start_xyz[3 * i + a] = mesh.xyz[3 * nb.work[order[i]] + a];
@@ -575,7 +623,7 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   // hexes get room before the many near the target are held at it. Within a level: sweeps
   // over the active nodes whose local minimum is below the level, worst first; a node is
   // active in a level's first sweep and again after a node sharing a hex with it moved.
-  NodeOptimizer opt(mesh, nb, target, options.ascent);
+  NodeOptimizer opt(mesh, nb, target, options.ascent, slides);
   std::vector<double> levels;
   for (double l = (std::floor(fig.min_sj_before / kLevelStep) + 1) * kLevelStep; l < target - 1e-9; l += kLevelStep)
     levels.push_back(l);
@@ -602,7 +650,9 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
         if ((i & 0xff) == 0 && ctx.cancelled()) return cancelled();
         const std::uint32_t w = todo[i];
         bool moved = false;
-        const double gain = opt.Improve(w, motion[w] == kFree ? -1 : motion[w] - kSlideX, options.steps_per_visit, &moved);
+        const int frozen = motion[w] == kFree || motion[w] == kOnSurface ? -1 : motion[w] - kSlideX;
+        const int surface = motion[w] == kOnSurface ? surface_of[w] : -1;
+        const double gain = opt.Improve(w, frozen, surface, options.steps_per_visit, &moved);
         if (!moved) continue;
         moves += gain > kMinGain;
         for (std::uint32_t s = nb.offset[w]; s < nb.offset[w + 1]; ++s)
@@ -652,6 +702,29 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   fig.min_sj_after = *std::min_element(block_min.begin(), block_min.end());
   ctx.report("improve", 1.0, "done");
   return finish();
+}
+
+}  // namespace
+
+Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
+                                      const SurfaceSlides* slides) {
+  const bool usable = slides != nullptr && !slides->nodes.empty() && slides->project;
+  if (!usable || options.curved_nodes == CurvedNodes::kFixed) return ImproveOnce(mesh, options, ctx, nullptr);
+  if (options.curved_nodes == CurvedNodes::kSlideOnSurface) return ImproveOnce(mesh, options, ctx, slides);
+  // kSlideWherePoor: with them fixed first, then, where hexes stay below the target, again
+  // with them sliding. Each run never lowers the minimum, so neither does the pair.
+  auto first = ImproveOnce(mesh, options, ctx, nullptr);
+  if (!first || first->hexes_below_target_after == 0) return first;
+  auto second = ImproveOnce(mesh, options, ctx, slides);
+  if (!second) return second;
+  ImproveFigures fig = *first;
+  fig.min_sj_after = second->min_sj_after;
+  fig.hexes_below_target_after = second->hexes_below_target_after;
+  fig.surface_nodes = second->surface_nodes;
+  fig.nodes_moved += second->nodes_moved;  // a node moved in both counts twice
+  fig.sweeps += second->sweeps;
+  fig.seconds += second->seconds;
+  return fig;
 }
 
 }  // namespace hexmesh

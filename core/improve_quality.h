@@ -6,9 +6,12 @@
 // What moves: only nodes of hexes whose scaled Jacobian is below the target. Of those, a node
 // inside one material and off the boundary moves freely; a node inside a planar patch of a
 // material interface or of a domain side (all its boundary quads on one axis plane) slides
-// within that plane; every other node (boundary edges and corners) stays put. So the boundary
-// quads stay on their planes and tile the same regions, and the per-material volumes (sums of
-// trilinear hex volumes = integrals over the unchanged boundary surfaces) stay exact. A move is
+// within that plane; a node inside one fitted solid's curved surface (SurfaceSlides, from
+// the fit) slides along that surface (CurvedNodes); every other node (boundary edges and
+// corners, sharp feature edges) stays put. So the boundary quads stay on their planes and tile
+// the same regions, and the per-material volumes of axis-aligned models (sums of trilinear hex
+// volumes = integrals over the unchanged boundary surfaces) stay exact; on curved surfaces the
+// nodes stay on the surface and the volumes change by the chords' second order. A move is
 // accepted only if the minimum scaled Jacobian of the node's incident hexes does not decrease
 // (and it or the smoothed minimum rises), no hex that was at or above the target falls
 // below it, and no hex that is not inverted becomes inverted: the mesh minimum never
@@ -17,7 +20,10 @@
 // node plus the neighbourhood's own incidence. Deterministic (sequential sweeps).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <functional>
+#include <vector>
 
 #include "core/hex_mesh.h"
 #include "core/result.h"
@@ -46,6 +52,30 @@ enum class Ascent {
   kSoftMinAndActiveSet,
 };
 
+// Nodes on curved surfaces (the fitted solids' interfaces) that may slide on them, and how a
+// point is put on a surface. Without it (or with CurvedNodes::kFixed) such nodes stay put.
+struct SurfaceSlides {
+  std::vector<std::uint32_t> nodes;  // sorted, unique mesh node indices
+  std::vector<int> surface;          // per entry of `nodes`: the surface it lies on
+  // The point of surface `s` closest to p, and the unit outward normal there. Must be
+  // deterministic and thread-compatible (called from the caller's thread only).
+  std::function<void(int s, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* normal)> project;
+};
+
+// How the nodes in SurfaceSlides move. Sliding, a node moves along its surface: each step is
+// taken in the tangent plane and put back on the surface; a step whose normal turns by more
+// than 30 degrees (across a rounded edge) is refused. The volumes then change by the chords'
+// second order.
+enum class CurvedNodes {
+  kFixed,            // they stay put
+  kSlideOnSurface,   // they slide from the start
+  // The stage runs with them fixed, and where hexes stay below the target once more with them
+  // sliding (default). The ascent is greedy and path dependent: sliding from the start ended
+  // lower in 42 of the 330 cylinders of bench/tilted_cylinders.py's along-axis and on-side
+  // sets (0.351 -> 0.318 the most) and higher in 27.
+  kSlideWherePoor,
+};
+
 struct ImproveOptions {
   ImproveMode mode = ImproveMode::kBadElements;
   // Hexes with a scaled Jacobian below it are worked on (their nodes are moved). The work grows
@@ -65,6 +95,7 @@ struct ImproveOptions {
   // Accepted moves per node per visit (each the better step of the line searches of `ascent`).
   int steps_per_visit = 1;
   Ascent ascent = Ascent::kSoftMinAndActiveSet;
+  CurvedNodes curved_nodes = CurvedNodes::kSlideWherePoor;
 };
 
 struct ImproveFigures {
@@ -76,6 +107,7 @@ struct ImproveFigures {
   std::uint64_t work_nodes = 0;      // nodes of the hexes below the target
   std::uint64_t free_nodes = 0;      // of them, the ones free to move (inside one material)
   std::uint64_t sliding_nodes = 0;   // the ones that may slide within a boundary plane
+  std::uint64_t surface_nodes = 0;   // the ones that may slide on a curved surface (SurfaceSlides)
   std::uint64_t nodes_moved = 0;     // free nodes whose position changed
   std::uint64_t hexes_touched = 0;   // hexes incident to a work node (the only ones that can change)
   int sweeps = 0;
@@ -86,6 +118,7 @@ struct ImproveFigures {
 // options and kCancelled when ctx's cancel flag is raised (then the mesh is still valid, every
 // move made so far having been accepted, but only partly improved). With mode kOff or when no
 // hex is below the target, the mesh is left bit-identical.
-Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx);
+Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
+                                      const SurfaceSlides* slides = nullptr);
 
 }  // namespace hexmesh

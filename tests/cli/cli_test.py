@@ -373,8 +373,9 @@ def case_quality_target(c):
     """MeshRequest.quality.targetMinSj: TEAM 7 from primitives (whose example asks for 0.45)
     meshed as it is and without the target. Both meshes are read back by the verifier, which
     recomputes every hex's scaled Jacobian and each material's volume from the file and checks
-    the reports against them. The higher target moves only nodes inside a material or within
-    a planar boundary: the same hexes, the same volumes to rounding, a higher minimum."""
+    the reports against them. The higher target moves only nodes inside a material, within a
+    planar boundary or along the coil's curved walls: the same hexes, the plate's volume to
+    rounding and the others' to 1e-4, a higher minimum."""
     example = os.path.join(REPO, "examples", "team7", "team7_primitives.json")
     asked = load(example).get("quality", {}).get("targetMinSj", 0)
     c.check(asked >= 0.45, f"the TEAM 7 example asks for quality.targetMinSj {asked}")
@@ -398,7 +399,11 @@ def case_quality_target(c):
     c.check(d["hexes"] == t["hexes"], f"hexes {d['hexes']} vs {t['hexes']}")
     dv = {m["material"]: m["volume"] for m in d["materials"]}
     tv = {m["material"]: m["volume"] for m in t["materials"]}
-    c.check(dv.keys() == tv.keys() and all(abs(dv[k] - tv[k]) <= 1e-9 * dv[k] for k in dv),
+    # The plate (a box) exactly; the coil and the air around it to the chords' second order:
+    # the nodes on the coil's curved walls slide along them.
+    plate = next(m["material"] for m in d["materials"] if m["name"] == "aluminium")
+    c.check(dv.keys() == tv.keys() and abs(dv[plate] - tv[plate]) <= 1e-9 * dv[plate] and
+            all(abs(dv[k] - tv[k]) <= 1e-4 * dv[k] for k in dv),
             f"material volumes moved: {dv} vs {tv}")
 
 

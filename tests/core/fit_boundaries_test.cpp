@@ -876,19 +876,29 @@ TEST(FitBoundaries, AnExtrudedSolidsSheetPastItsCapsLeavesNoHexInverted) {
 // first fit leaves nothing inverted): the first fit leaves hexes inverted next to the side;
 // the second fit's untangling slides the wall nodes along the wall and leaves none, with
 // every wall node still on the wall. (Its volume is 1.1 % short at this size: the wall's
-// chords in the coarse cells near the side; the 0.5 % bar needs curvatureSize there.)
+// chords in the coarse cells near the side; the 0.5 % bar needs curvatureSize there.) Both
+// with the wall nodes fixed in the improvement stage (CurvedNodes::kFixed): sliding them
+// there where hexes stay poor (the default), the first fit's mesh is already valid, which the
+// test checks too.
 TEST(FitBoundaries, TheSecondFitSlidesWallNodesAlongTheWall) {
   const Cylinder c = MakeCylinder({0.3, 0.2, -20}, {0, 0, 25}, 5.09);
   Model m = CylinderInSmallBubble(c);
   GenerateOptions no_refit, with_refit;
   no_refit.refine.caps_on_sides = with_refit.refine.caps_on_sides = CapsOnSides::kAsPlanned;
+  no_refit.improve.curved_nodes = with_refit.improve.curved_nodes = CurvedNodes::kFixed;
   no_refit.extruded_refit = ExtrudedRefit::kOff;
+  GenerateOptions sliding = no_refit;
+  sliding.improve.curved_nodes = CurvedNodes::kSlideWherePoor;
   const auto once = GenerateMesh(m, no_refit, {});
   const auto refit = GenerateMesh(m, with_refit, {});
+  const auto slid = GenerateMesh(m, sliding, {});
   ASSERT_TRUE(once.ok()) << once.error().message;
   ASSERT_TRUE(refit.ok()) << refit.error().message;
-  double worst_once = 1.0, worst = 1.0;
+  ASSERT_TRUE(slid.ok()) << slid.error().message;
+  double worst_once = 1.0, worst = 1.0, worst_slid = 1.0;
   EXPECT_GT(Inverted(once->mesh, &worst_once), 0u);  // the case needs it
+  EXPECT_EQ(Inverted(slid->mesh, &worst_slid), 0u) << "worst " << worst_slid;
+  EXPECT_LE(FarthestInterfaceNode(slid->mesh, c), 0.01);
   EXPECT_EQ(Inverted(refit->mesh, &worst), 0u) << "worst " << worst;
   EXPECT_GE(worst, 0.3);
   EXPECT_TRUE(refit->fit.extruded_untangled);
@@ -998,22 +1008,31 @@ TEST(FitBoundaries, ACapOnADomainSideGetsNoTransitionThere) {
 // A cylinder along x whose cap lies half a unit from the domain side, outside the bubble:
 // the cells between them are thinner than the padding offset. With the copies' depth limit
 // (FitOptions::extruded_padding_depth) no hex is inverted; without it the padding copies
-// land past the thin cells' far sides. (Its minimum, 0.08, stays below the 0.3: the
-// README lists it as not done.)
+// land past the thin cells' far sides. Both with the thin cells' templates as planned
+// (ThinCells::kAsPlanned: where their refinement is refused over its growth limit); with the
+// defaults the cells are refined, the sheet runs on to the side, and the minimum reaches
+// the improvement target (0.08 before both).
 TEST(FitBoundaries, TheExtrudedPaddingStaysInsideThinCells) {
   const Cylinder c = MakeCylinder({-19.5, 0.52, -2.96}, {30.94, 0, 0}, 5.09);
   Model m = CylinderInSmallBubble(c);
-  GenerateOptions unlimited;
+  GenerateOptions unlimited, limited;
+  unlimited.refine.thin_cells = limited.refine.thin_cells = ThinCells::kAsPlanned;
   unlimited.fit.extruded_padding_depth = 0;
   const auto before = GenerateMesh(m, unlimited, {});
-  const auto after = GenerateMesh(m, {}, {});
+  const auto after = GenerateMesh(m, limited, {});
+  const auto defaults = GenerateMesh(m, {}, {});
   ASSERT_TRUE(before.ok()) << before.error().message;
   ASSERT_TRUE(after.ok()) << after.error().message;
+  ASSERT_TRUE(defaults.ok()) << defaults.error().message;
   double worst_before = 1.0, worst = 1.0;
   EXPECT_GT(Inverted(before->mesh, &worst_before), 0u);  // the case needs it
   EXPECT_EQ(Inverted(after->mesh, &worst), 0u) << "worst " << worst;
   EXPECT_EQ(testing::CheckConformity(after->mesh, m.domain.box), "");
   EXPECT_LE(FarthestInterfaceNode(after->mesh, c), 0.01);
+  EXPECT_GE(defaults->quality.scaled_jacobian.min, ImproveOptions{}.target_min_sj - 1e-9);
+  EXPECT_GT(defaults->refinement.thin_cell_refinements, 0u);
+  EXPECT_EQ(testing::CheckConformity(defaults->mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(defaults->mesh, c), 0.01);
   for (double bad : {-0.1, 1.0, std::nan("")}) {
     GenerateOptions o;
     o.fit.extruded_padding_depth = bad;
@@ -1022,6 +1041,38 @@ TEST(FitBoundaries, TheExtrudedPaddingStaysInsideThinCells) {
     EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
     EXPECT_NE(r.error().message.find("extruded padding depth"), std::string::npos) << r.error().message;
   }
+}
+
+// The improvement stage slides the fitted nodes inside a curved surface along it
+// (CurvedNodes::kSlideOnSurface): a cylinder from the domain side z = -20 with a fine bubble
+// (size 0.4) at its rim there keeps two wall hexes at 0.16 when those nodes stay put; sliding,
+// every hex reaches the target, and the nodes stay on the surface (within the tessellation's
+// deviation of the true cylinder) with the volume as before to 0.1 %.
+TEST(FitBoundaries, SurfaceNodesSlideOnTheirSurfaceInTheImprovement) {
+  const Cylinder c = MakeCylinder({0.3, 0.2, -20}, {0, 0, 20}, 5.09);
+  Model m = CylinderInSmallBubble(c);
+  m.density.bubbles.push_back({{5.39, 0.2, -20}, 1.5, 0.4});
+  GenerateOptions fixed;
+  fixed.improve.curved_nodes = CurvedNodes::kFixed;
+  const auto still = GenerateMesh(m, fixed, {});
+  const auto slid = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(still.ok()) << still.error().message;
+  ASSERT_TRUE(slid.ok()) << slid.error().message;
+  ASSERT_LT(still->quality.scaled_jacobian.min, 0.3) << "the case must need it";
+  EXPECT_EQ(still->improve.surface_nodes, 0u);
+  EXPECT_GT(slid->improve.surface_nodes, 0u);
+  EXPECT_FALSE(slid->fit.surface_nodes.empty());
+  EXPECT_GE(slid->quality.scaled_jacobian.min, ImproveOptions{}.target_min_sj - 1e-9);
+  EXPECT_EQ(slid->mesh.hexes, still->mesh.hexes);
+  EXPECT_EQ(testing::CheckConformity(slid->mesh, m.domain.box), "");
+  // On the surface: no farther from the true cylinder than the nodes left in place.
+  EXPECT_LE(FarthestInterfaceNode(slid->mesh, c), std::max(0.01, FarthestInterfaceNode(still->mesh, c)));
+  const double v0 = testing::MeshMaterialVolumes(still->mesh).at(2), v1 = testing::MeshMaterialVolumes(slid->mesh).at(2);
+  EXPECT_NEAR(v1, v0, 1e-3 * v0);
+  // Some of the surface's nodes moved (the fit is deterministic: the same nodes in both).
+  std::size_t moved_on_surface = 0;
+  for (const SurfaceNode& n : slid->fit.surface_nodes) moved_on_surface += slid->mesh.node(n.node) != still->mesh.node(n.node);
+  EXPECT_GT(moved_on_surface, 0u);
 }
 
 TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
