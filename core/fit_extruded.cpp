@@ -4,13 +4,17 @@
 
 namespace hexmesh::fit_detail {
 
+double Fitter::GapToSide(const Extrusion& e, double c) const {
+  const Box& dom = model_.domain.box;
+  if (c < e.low) return e.low - dom.min[e.axis];
+  if (c > e.high) return dom.max[e.axis] - e.high;
+  return std::numeric_limits<double>::infinity();
+}
+
 bool Fitter::InGapToSide(const Extrusion& e, double c, const std::array<Eigen::Vector3d, 8>& corners) const {
   const int a = e.axis;
-  const Box& dom = model_.domain.box;
-  double gap;
-  if (c < e.low && c > dom.min[a]) gap = e.low - dom.min[a];
-  else if (c > e.high && c < dom.max[a]) gap = dom.max[a] - e.high;
-  else return false;
+  const double gap = GapToSide(e, c);
+  if (!std::isfinite(gap)) return false;
   Eigen::Vector3d lo = corners[0], hi = corners[0];
   for (const Eigen::Vector3d& p : corners) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   double wide = 0;
@@ -148,9 +152,7 @@ void Fitter::ExtrudedSheet(int body, const Extrusion& e) {
     // way they are the cap's quads extruded to the side, as for a cap on the side.
     const Eigen::Vector3d p = Pos(mesh_.xyz, v);
     const double beyond = std::max(e.low - p[a], p[a] - e.high);
-    const Box& dom = model_.domain.box;
-    const double gap = p[a] < e.low ? e.low - dom.min[a] : dom.max[a] - e.high;
-    if (tapered && beyond > 0 && !(gap < LocalSize(v)))
+    if (tapered && beyond > 0 && !(GapToSide(e, p[a]) < LocalSize(v)))
       target[i] = p + std::max(0.0, 1.0 - beyond / LocalSize(v)) * (target[i] - p);
     MoveNode(v, target[i]);
     fig_.feature_nodes += feature[i];

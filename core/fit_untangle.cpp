@@ -215,12 +215,8 @@ bool Fitter::OnlyOnSurfaceOf(const Incidence& inc, std::uint32_t v, int solid) c
 
 void Fitter::CollectSurfaceNodes(const Incidence& inc) {
   fig_.surface_nodes.clear();
-  const Box& dom = model_.domain.box;
   for (const auto& [v, solid] : projected_) {
-    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
-    bool on_box = false;
-    for (int a = 0; a < 3; ++a) on_box = on_box || p[a] == dom.min[a] || p[a] == dom.max[a];
-    if (on_box || released_.count(v)) continue;
+    if (released_.count(v)) continue;  // the domain sides are OnlyOnSurfaceOf's Constraints
     if (const auto on = on_patches_.find(v); on != on_patches_.end() && on->second.size() >= 2) continue;
     bool mixed = false;
     for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && !mixed; ++it)

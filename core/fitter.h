@@ -291,13 +291,15 @@ class Fitter {
   // Step 1: the hexes whose centroid lies in a solid's bounds get the owner of their centroid.
   Status Label();
 
-  // Mean length of the hex edges at node v, as built: the local size.
+  // For a coordinate c along the extrusion's axis past one of its caps: the distance from that
+  // cap to the domain side beyond it (infinity when c lies between the caps).
+  double GapToSide(const Extrusion& e, double c) const;
   // Whether a hex as built (centre coordinate c along the extrusion's axis) lies between one
-  // of the extrusion's caps and the domain side across the axis beyond it, with that gap
-  // narrower than the hex is wide (a cap a fraction of a cell from the side): the sheet runs
-  // on to the side there.
+  // of the extrusion's caps and the domain side beyond it, with that gap narrower than the hex
+  // is wide (a cap a fraction of a cell from the side): the sheet runs on to the side there.
   bool InGapToSide(const Extrusion& e, double c, const std::array<Eigen::Vector3d, 8>& corners) const;
 
+  // Mean length of the hex edges at node v, as built: the local size.
   double LocalSize(std::uint32_t v);
 
   // Moves node v to q, its local size taken first (it is measured on the mesh as built).

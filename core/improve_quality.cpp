@@ -581,7 +581,7 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
   }
   mark = {};
   std::vector<std::int8_t> motion(nb.work.size(), kFixed);
-  const bool slide_on_surfaces = slides != nullptr && !slides->nodes.empty() && slides->project;
+  const bool slide_on_surfaces = slides != nullptr;  // ImproveQuality passes usable ones or none
   std::vector<int> surface_of(slide_on_surfaces ? nb.work.size() : 0, -1);
   for (std::size_t w = 0; w < nb.work.size(); ++w) {
     const std::uint32_t b = nb.offset[w], e = nb.offset[w + 1];

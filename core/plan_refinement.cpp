@@ -237,7 +237,7 @@ class Refiner {
     for (int k = 0; k < n[2]; ++k)
       for (int j = 0; j < n[1]; ++j)
         for (int i = 0; i < n[0]; ++i)
-          if (thin_[BaseIndex(i, j, k)]) CollectMarkedLeaves(0, i, j, k, &found);
+          if (thin_[BaseIndex(i, j, k)]) CollectPoorTemplates(0, i, j, k, &found);
     return found;
   }
 
@@ -374,11 +374,11 @@ class Refiner {
     return thin_[BaseIndex(static_cast<int>(i / s), static_cast<int>(j / s), static_cast<int>(k / s))] != 0;
   }
 
-  // The leaves below cell (level, i, j, k) that can be split and have a corner mark.
-  void CollectMarkedLeaves(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
+  // The leaves below cell (level, i, j, k) that can be split and whose template is poor.
+  void CollectPoorTemplates(int level, std::uint64_t i, std::uint64_t j, std::uint64_t k,
                            std::vector<std::pair<int, std::uint64_t>>* out) const {
     if (plan_.IsSplit(level, i, j, k)) {
-      for (int c = 0; c < 27; ++c) CollectMarkedLeaves(level + 1, 3 * i + c % 3, 3 * j + (c / 3) % 3, 3 * k + c / 9, out);
+      for (int c = 0; c < 27; ++c) CollectPoorTemplates(level + 1, 3 * i + c % 3, 3 * j + (c / 3) % 3, 3 * k + c / 9, out);
       return;
     }
     if (level < plan_.levels && PoorTemplate(level, i, j, k)) out->emplace_back(level, plan_.CellKey(i, j, k));
