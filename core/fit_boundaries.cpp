@@ -295,6 +295,17 @@ bool UsesGeneralMethod(const PreparedSolids& solids) {
   return false;
 }
 
+FitOptions WithAttempt(const FitOptions& options, const FitAttempt& attempt) {
+  FitOptions one = options;
+  one.retries.clear();
+  one.untangle_below = attempt.untangle_below;
+  one.unpinch = attempt.unpinch;
+  one.padding_normals = attempt.padding_normals;
+  one.feature_nodes = attempt.feature_nodes;
+  one.patch_pillows = attempt.patch_pillows;
+  return one;
+}
+
 Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
                                  const FitOptions& options, const RunContext& ctx) {
   if (!(options.padding_offset > 0 && options.padding_offset < 1))
@@ -342,15 +353,8 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   std::uint64_t attempts = 1;
   double seconds = best->seconds;
   for (std::size_t i = 0; i < options.retries.size(); ++i) {
-    const FitAttempt& a = options.retries[i];
-    FitOptions again = options;
-    again.untangle_below = a.untangle_below;
-    again.unpinch = a.unpinch;
-    again.padding_normals = a.padding_normals;
-    again.feature_nodes = a.feature_nodes;
-    again.patch_pillows = a.patch_pillows;
     HexMesh trial = *input;
-    Result<FitFigures> r = Fitter(trial, model, solids, again, ctx).Run();
+    Result<FitFigures> r = Fitter(trial, model, solids, WithAttempt(options, options.retries[i]), ctx).Run();
     ++attempts;
     if (!r) return r;
     seconds += r->seconds;

@@ -268,6 +268,10 @@ struct FitFigures {
 // True when a solid goes to the 3D method (neither rectilinear nor an extrusion along an axis).
 bool UsesGeneralMethod(const PreparedSolids& solids);
 
+// The options of one attempt: `options` with `attempt`'s settings and no retries (FitBoundaries
+// runs its retries so; GenerateMesh too when it judges the attempts by the improved mesh).
+FitOptions WithAttempt(const FitOptions& options, const FitAttempt& attempt);
+
 // Errors: kInvalidArgument for bad options, kCancelled when ctx's flag is raised.
 Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
                                  const FitOptions& options, const RunContext& ctx);

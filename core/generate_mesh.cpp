@@ -1,4 +1,5 @@
 // The pipeline driver: the stages of pipeline.h in order, each timed.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,15 @@ std::string Fixed(double v) {
   std::snprintf(buf, sizeof buf, "%.3f", v);
   return buf;
 }
+
+// One fit attempt after the improvement stage and the restoring of its released nodes.
+struct FittedAndImproved {
+  FitFigures fit;
+  ImproveFigures improve;
+  RestoreFigures restore;      // all 0 when the fit released no node
+  std::uint64_t inverted = 0;  // hexes with scaled Jacobian <= 0 at the end (counted only to
+                               // judge the 3D method's attempts)
+};
 
 class StageClock {
  public:
@@ -95,15 +105,6 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   auto mesh = BuildMesh(model, planned.value(), ctx);
   if (!mesh) return mesh.error();
   clock.Lap("build");
-  auto fitted = FitBoundaries(mesh.value(), model, recognition.solids, options.fit, ctx);
-  if (!fitted) return fitted.error();
-  if (fitted->solids > 0) {
-    clock.Lap("fit");
-    ctx.note(LogLevel::kInfo, "fit: " + std::to_string(fitted->solids) + " solids, " +
-                                  std::to_string(fitted->interface_nodes) + " interface nodes projected, " +
-                                  std::to_string(fitted->padding_hexes) + " padding hexes, min scaled Jacobian " +
-                                  Fixed(fitted->min_sj_after_fit));
-  }
   // The fitted nodes inside the curved solids' surfaces slide on them (their tessellations).
   auto surface_slides = [&](const FitFigures& f) {
     SurfaceSlides slides;
@@ -119,12 +120,104 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     };
     return slides;
   };
-  SurfaceSlides slides = surface_slides(*fitted);
-  auto improved = ImproveQuality(mesh.value(), options.improve, ctx, &slides);
-  if (!improved) return improved.error();
-  clock.Lap("improve");
-  if (options.extruded_refit == ExtrudedRefit::kWhenPoor && fitted->solids > 0 &&
-      improved->min_sj_after < options.extruded_refit_below &&
+  // Whether the 3D method's attempts are judged here, by the improved mesh, rather than by
+  // FitBoundaries (the same conditions as its retries').
+  const bool judge_improved = options.fit_attempt_choice == FitAttemptChoice::kByImprovedMesh &&
+                              options.fit.untangling == Untangling::kPoorHexes && !options.fit.retries.empty() &&
+                              UsesGeneralMethod(recognition.solids);
+  // One fit of `m` with `fit`, the improvement stage and the released nodes put back.
+  auto fit_and_improve = [&](HexMesh& m, const FitOptions& fit) -> Result<FittedAndImproved> {
+    auto fitted = FitBoundaries(m, model, recognition.solids, fit, ctx);
+    if (!fitted) return fitted.error();
+    FittedAndImproved out;
+    out.fit = std::move(fitted.value());
+    if (out.fit.solids > 0) {
+      clock.Lap("fit");
+      ctx.note(LogLevel::kInfo, "fit: " + std::to_string(out.fit.solids) + " solids, " +
+                                    std::to_string(out.fit.interface_nodes) + " interface nodes projected, " +
+                                    std::to_string(out.fit.padding_hexes) + " padding hexes, min scaled Jacobian " +
+                                    Fixed(out.fit.min_sj_after_fit));
+    }
+    SurfaceSlides slides = surface_slides(out.fit);
+    auto improved = ImproveQuality(m, options.improve, ctx, &slides);
+    if (!improved) return improved.error();
+    out.improve = improved.value();
+    if (options.restore_features == RestoreFeatures::kAfterImprove && !out.fit.released_nodes.empty()) {
+      // The nodes the fit let off sharp edges, back onto them where the improvement stage
+      // then keeps the hexes at the bar.
+      RestoreOptions ro;
+      ro.bar = fit.retry_below;
+      ro.improve = options.improve;
+      auto r = RestoreFeatureNodes(m, out.fit.released_nodes, ro, ctx);
+      if (!r) return r.error();
+      out.restore = *r;
+      if (out.restore.restored > 0) {
+        // The kept round's figures are the stage's: it ends with them.
+        std::vector<ReleasedFeatureNode> still;  // the nodes not at their edge points
+        for (const ReleasedFeatureNode& n : out.fit.released_nodes)
+          if (m.node(n.node) != n.on_edge) still.push_back(n);
+        out.fit.released_nodes = std::move(still);
+        out.fit.feature_nodes_released = out.fit.released_nodes.size();
+        out.fit.features_held = out.fit.feature_nodes_released == 0;
+        out.improve.min_sj_after = out.restore.min_sj_after;
+        out.improve.hexes_below_target_after = out.restore.hexes_below_target_after;
+        out.improve.nodes_moved += out.restore.nodes_moved + out.restore.restored;
+      }
+      ctx.note(LogLevel::kInfo, "restore: " + std::to_string(out.restore.restored) + " of " +
+                                    std::to_string(out.restore.tried) + " nodes back on their sharp edges (" +
+                                    std::to_string(out.restore.rounds) + " rounds)");
+    }
+    if (judge_improved) {
+      const std::vector<double> sj = ScaledJacobians(m);
+      out.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
+    }
+    clock.Lap("improve");
+    return out;
+  };
+  std::optional<HexMesh> input;  // the built mesh, for the attempts after the first
+  if (judge_improved) input = mesh.value();
+  FitOptions first_fit = options.fit;
+  if (judge_improved) first_fit.retries.clear();
+  auto first = fit_and_improve(mesh.value(), first_fit);
+  if (!first) return first.error();
+  FittedAndImproved kept = std::move(first.value());
+  if (judge_improved) {
+    // FitBoundaries' order, on the improved meshes (FitAttemptChoice).
+    const double bar = options.fit.retry_below;
+    auto good = [&](const FittedAndImproved& a) { return a.inverted == 0 && a.improve.min_sj_after >= bar; };
+    // Past the bar, an attempt that holds every edge node but stays below the improvement
+    // target is not the end yet: a later one may hold them higher.
+    auto done = [&](const FittedAndImproved& a, std::size_t next) {
+      const bool held_at_target =
+          a.fit.feature_nodes_released == 0 && a.improve.min_sj_after >= options.improve.target_min_sj;
+      return good(a) && (held_at_target || next >= options.fit.retries.size() ||
+                         options.fit.retries[next].feature_nodes == FeatureNodes::kFree);
+    };
+    auto better = [&](const FittedAndImproved& r, const FittedAndImproved& b) {
+      if (r.inverted != b.inverted) return r.inverted < b.inverted;
+      if (good(r) != good(b)) return good(r);
+      if (good(r) && r.fit.feature_nodes_released != b.fit.feature_nodes_released)
+        return r.fit.feature_nodes_released < b.fit.feature_nodes_released;
+      return r.improve.min_sj_after > b.improve.min_sj_after;
+    };
+    std::uint64_t attempts = 1;
+    double seconds = kept.fit.seconds;
+    for (std::size_t i = 0; i < options.fit.retries.size() && !done(kept, i); ++i) {
+      HexMesh trial = *input;
+      auto r = fit_and_improve(trial, WithAttempt(options.fit, options.fit.retries[i]));
+      if (!r) return r.error();
+      ++attempts;
+      seconds += r->fit.seconds;
+      if (better(*r, kept)) {
+        kept = std::move(r.value());
+        mesh.value() = std::move(trial);
+      }
+    }
+    kept.fit.attempts = attempts;
+    kept.fit.seconds = seconds;
+  }
+  if (options.extruded_refit == ExtrudedRefit::kWhenPoor && kept.fit.solids > 0 &&
+      kept.improve.min_sj_after < options.extruded_refit_below &&
       options.fit.untangling == Untangling::kPoorHexes && options.fit.extruded_untangling == ExtrudedUntangling::kOff &&
       !UsesGeneralMethod(recognition.solids)) {
     // ImproveQuality left hexes poor where only the 2.5D method fitted: once more from
@@ -135,53 +228,23 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     clock.Lap("build");
     FitOptions again = options.fit;
     again.extruded_untangling = ExtrudedUntangling::kOn;
-    auto refitted = FitBoundaries(*built, model, recognition.solids, again, ctx);
+    auto refitted = fit_and_improve(*built, again);
     if (!refitted) return refitted.error();
-    clock.Lap("fit");
-    SurfaceSlides reslides = surface_slides(*refitted);
-    auto reimproved = ImproveQuality(*built, options.improve, ctx, &reslides);
-    if (!reimproved) return reimproved.error();
-    const std::uint64_t attempts = fitted->attempts + refitted->attempts;  // both fits count
-    const double seconds = fitted->seconds + refitted->seconds;
-    if (reimproved->min_sj_after > improved->min_sj_after) {
+    const std::uint64_t attempts = kept.fit.attempts + refitted->fit.attempts;  // both fits count
+    const double seconds = kept.fit.seconds + refitted->fit.seconds;
+    if (refitted->improve.min_sj_after > kept.improve.min_sj_after) {
       mesh.value() = std::move(built.value());
-      fitted = std::move(refitted);
-      improved = std::move(reimproved);
+      kept = std::move(refitted.value());
     }
-    fitted->attempts = attempts;
-    fitted->seconds = seconds;
+    kept.fit.attempts = attempts;
+    kept.fit.seconds = seconds;
   }
-  RestoreFigures restored;
-  if (options.restore_features == RestoreFeatures::kAfterImprove && !fitted->released_nodes.empty()) {
-    // The nodes the fit let off sharp edges, back onto them where the improvement stage
-    // then keeps the hexes at the bar.
-    RestoreOptions ro;
-    ro.bar = options.fit.retry_below;
-    ro.improve = options.improve;
-    auto r = RestoreFeatureNodes(mesh.value(), fitted->released_nodes, ro, ctx);
-    if (!r) return r.error();
-    restored = *r;
-    if (restored.restored > 0) {
-      // The kept round's figures are the stage's: it ends with them.
-      std::vector<ReleasedFeatureNode> still;  // the nodes not at their edge points
-      for (const ReleasedFeatureNode& n : fitted->released_nodes)
-        if (mesh->node(n.node) != n.on_edge) still.push_back(n);
-      fitted->released_nodes = std::move(still);
-      fitted->feature_nodes_released = fitted->released_nodes.size();
-      fitted->features_held = fitted->feature_nodes_released == 0;
-      improved->min_sj_after = restored.min_sj_after;
-      improved->hexes_below_target_after = restored.hexes_below_target_after;
-      improved->nodes_moved += restored.nodes_moved + restored.restored;
-    }
-    ctx.note(LogLevel::kInfo, "restore: " + std::to_string(restored.restored) + " of " + std::to_string(restored.tried) +
-                                  " nodes back on their sharp edges (" + std::to_string(restored.rounds) + " rounds)");
-  }
-  clock.Lap("improve");
-  ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved->min_sj_before) + " -> " +
-                                Fixed(improved->min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +
-                                " " + std::to_string(improved->hexes_below_target_before) + " -> " +
-                                std::to_string(improved->hexes_below_target_after) + ", " +
-                                std::to_string(improved->nodes_moved) + " nodes moved");
+  const ImproveFigures& improved = kept.improve;
+  ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved.min_sj_before) + " -> " +
+                                Fixed(improved.min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +
+                                " " + std::to_string(improved.hexes_below_target_before) + " -> " +
+                                std::to_string(improved.hexes_below_target_after) + ", " +
+                                std::to_string(improved.nodes_moved) + " nodes moved");
   if (ctx.cancelled()) return Cancelled("cancelled before measuring quality");
   ctx.report("quality", 0.0, "measuring");
   MeshResult out;
@@ -197,9 +260,9 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   out.refinement = planned->figures;
   out.mesh = std::move(mesh.value());
   out.quality.stage_seconds = std::move(seconds);
-  out.improve = improved.value();
-  out.restore = restored;
-  out.fit = std::move(fitted.value());
+  out.improve = kept.improve;
+  out.restore = kept.restore;
+  out.fit = std::move(kept.fit);
   if (out.fit.solids > 0) {
     for (const ExactVolume& ev : ExactMaterialVolumes(model, out.recognition.solids)) {
       MaterialVolumeError e;

@@ -189,6 +189,26 @@ enum class RestoreFeatures {
                   // or above FitOptions::retry_below (RestoreFeatureNodes; default)
 };
 
+// How GenerateMesh chooses among the 3D method's fit attempts (FitOptions::retries).
+enum class FitAttemptChoice {
+  // FitBoundaries' own choice, by the fitted mesh before the improvement stage (the method
+  // before 2026-12-21).
+  kByFittedMesh,
+  // Each attempt is improved (ImproveQuality) and its released rim nodes put back
+  // (RestoreFeatureNodes, with restore_features kAfterImprove) before it is judged, by the same
+  // order as FitBoundaries' (fewest inverted hexes, then reaching FitOptions::retry_below, then
+  // the fewest edge nodes off their edges, then the highest minimum). The retries stop at the
+  // first that reaches ImproveOptions::target_min_sj with every edge node on its edge, or at
+  // the attempts that let every edge node go (kFree) once one reaches the bar (default). Why: the fit's
+  // untangling is local and greedy, and the improvement stage's max-min ascent often raises
+  // an attempt that the fit judged poor: a tilted cylinder (r 6.48) whose pillowed first
+  // attempt left a hex inverted (-0.083, 2 rim nodes let go) ends at 0.360 with all 90 rim
+  // nodes held, where the fit's own choice kept an attempt without pillows and 1 of 61 off
+  // (bench/results/2026-12-21-attempts-by-improved-mesh.txt). Cost: each retry also runs
+  // the improvement and restoring (the first attempt's are run anyway).
+  kByImprovedMesh,
+};
+
 struct GenerateOptions {
   RecognizeOptions recognize;
   RefineOptions refine;
@@ -202,6 +222,7 @@ struct GenerateOptions {
   // cylinders at 0.121 and 0.191 that the second fit takes to 0.37).
   double extruded_refit_below = 0.3;
   RestoreFeatures restore_features = RestoreFeatures::kAfterImprove;
+  FitAttemptChoice fit_attempt_choice = FitAttemptChoice::kByImprovedMesh;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures

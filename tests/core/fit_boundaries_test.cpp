@@ -631,6 +631,7 @@ TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
   once.fit.patch_pillows = PatchPillows::kNone;  // (the case is one without the pillows)
   GenerateOptions all = once;
   all.fit.retries = GenerateOptions().fit.retries;
+  all.fit_attempt_choice = FitAttemptChoice::kByFittedMesh;  // the fit's own retries
   const auto first = GenerateMesh(m, once, {});
   const auto best = GenerateMesh(m, all, {});
   ASSERT_TRUE(first.ok()) << first.error().message;
@@ -675,6 +676,19 @@ double LargestRimGap(const HexMesh& mesh, const Cylinder& c, double t_rim, doubl
   return gap * c.radius;
 }
 
+// The issue's bars for a cylinder fitted in `m`, measured here from the mesh: conforming,
+// no inverted hex, min scaled Jacobian >= 0.3, the iron's volume within 0.5 % of the exact
+// one, every interface node within 1 % of the local size from the cylinder.
+void ExpectTheIssuesBars(const HexMesh& mesh, const Model& m, const Cylinder& c) {
+  EXPECT_EQ(testing::CheckConformity(mesh, m.domain.box), "");
+  double worst = 1.0;
+  EXPECT_EQ(Inverted(mesh, &worst), 0u) << "worst " << worst;
+  EXPECT_GE(worst, 0.3);
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(mesh).at(2), exact, 0.005 * exact);
+  EXPECT_LE(FarthestInterfaceNode(mesh, c), 0.01);
+}
+
 // A tilted cylinder whose first attempt keeps the nodes on its sharp rims and its hexes above
 // the bar: the report says the edges were held, and both rims carry interface nodes all
 // around (at most two bubble sizes apart).
@@ -698,6 +712,31 @@ TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
   ASSERT_TRUE(loose.ok()) << loose.error().message;
   EXPECT_FALSE(loose->fit.features_held);
   EXPECT_GT(std::max(LargestRimGap(loose->mesh, c, 0.0), LargestRimGap(loose->mesh, c, c.axis.norm())), 2 * 1.34);
+}
+
+// A tilted cylinder whose pillowed first attempt the fit judges poor but the improvement
+// stage raises above the bar with every rim node on its rim. Judged by the fitted mesh
+// (FitAttemptChoice::kByFittedMesh, the control) the retries end in an attempt that keeps
+// rim nodes off the rims even after RestoreFeatureNodes; judged by the improved mesh (the
+// default) an earlier attempt is kept, with every rim node held (both rims covered all
+// around, measured here from the mesh).
+TEST(FitBoundaries, AttemptsJudgedByTheImprovedMeshHoldTheRims) {
+  const Cylinder c = MakeCylinder({24.55, 3.69, 10.49}, {-44.04, -3.5, -5.91}, 10.12);
+  const Model m = CylinderInBubble(c);
+  GenerateOptions by_fit;
+  by_fit.fit_attempt_choice = FitAttemptChoice::kByFittedMesh;
+  const auto control = GenerateMesh(m, by_fit, {});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(control.ok()) << control.error().message;
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_GT(control->fit.attempts, 1u);
+  EXPECT_GT(control->fit.feature_nodes_released, 0u);
+  EXPECT_LT(out->fit.attempts, control->fit.attempts);
+  EXPECT_TRUE(out->fit.features_held);
+  EXPECT_EQ(out->fit.feature_nodes_released, 0u);
+  EXPECT_LE(LargestRimGap(out->mesh, c, 0.0), 2 * 1.34);
+  EXPECT_LE(LargestRimGap(out->mesh, c, c.axis.norm()), 2 * 1.34);
+  ExpectTheIssuesBars(out->mesh, m, c);
 }
 
 // The README's tilted cylinder. Without the pillows around its patches (PatchPillows::kNone)
@@ -729,13 +768,7 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   EXPECT_EQ(pillowed->fit.feature_nodes_released, 0u);
   EXPECT_LT(widest_gap(pillowed->mesh), widest_gap(plain->mesh));
   EXPECT_LE(widest_gap(pillowed->mesh), 1.5 * 1.34);
-  EXPECT_EQ(testing::CheckConformity(pillowed->mesh, m.domain.box), "");
-  double worst = 1.0;
-  EXPECT_EQ(Inverted(pillowed->mesh, &worst), 0u) << "worst " << worst;
-  EXPECT_GE(worst, 0.3);
-  const double exact = kPi * c.radius * c.radius * c.axis.norm();
-  EXPECT_NEAR(testing::MeshMaterialVolumes(pillowed->mesh).at(2), exact, 0.005 * exact);
-  EXPECT_LE(FarthestInterfaceNode(pillowed->mesh, c), 0.01);
+  ExpectTheIssuesBars(pillowed->mesh, m, c);
 }
 
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
