@@ -306,8 +306,7 @@ FitOptions WithAttempt(const FitOptions& options, const FitAttempt& attempt) {
   return one;
 }
 
-Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
-                                 const FitOptions& options, const RunContext& ctx) {
+Status ValidateFitOptions(const FitOptions& options) {
   if (!(options.padding_offset > 0 && options.padding_offset < 1))
     return InvalidArgument("fit padding offset must be in (0, 1) (got " + std::to_string(options.padding_offset) + ")");
   if (!(options.extruded_padding_depth >= 0 && options.extruded_padding_depth < 1))
@@ -320,6 +319,12 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
       return InvalidArgument("fit retry untangling threshold must be in (0, 1] (got " + std::to_string(a.untangle_below) + ")");
   if (!(options.untangle_below > 0 && options.untangle_below <= 1))
     return InvalidArgument("fit untangling threshold must be in (0, 1] (got " + std::to_string(options.untangle_below) + ")");
+  return {};
+}
+
+Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
+                                 const FitOptions& options, const RunContext& ctx) {
+  if (Status valid = ValidateFitOptions(options); !valid) return valid.error();
   // Retries only where the 3D method runs (its attempts differ in more than the untangling
   // threshold) and the first attempt leaves its worst hex below retry_below; the input mesh
   // is kept for them.

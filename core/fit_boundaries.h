@@ -29,7 +29,8 @@
 //      their hexes allow). An attempt whose worst hex stays below retry_below, or that let
 //      edge nodes go, is made again from the input mesh with the settings of
 //      FitOptions::retries (the last ones let every edge node go), and the best attempt is
-//      kept;
+//      kept (GenerateMesh by default judges the attempts itself, after improving each:
+//      FitAttemptChoice in pipeline.h);
 //   4. the boundary quads and tags of the hexes that changed are rebuilt.
 // A padding copy is set off its sheet by padding_offset times the local size (half that
 // again for each earlier sheet through the same node; for the 2.5D sheet at most
@@ -174,7 +175,10 @@ struct FitOptions {
   // reaches it at all. Kept: the fewest inverted hexes, then reaching the bar, then the fewest
   // edge nodes off their edges, then the highest minimum. Which settings reach it is chaotic
   // in the node positions (a rounding difference can decide), so further attempts catch most
-  // of the cases the first leaves; they cost time only in those cases. The first retries
+  // of the cases the first leaves; they cost time only in those cases. (This is
+  // FitBoundaries' own rule; GenerateMesh by default judges each attempt after improving it
+  // and goes on while the rims are held below the improvement target: FitAttemptChoice in
+  // pipeline.h.) The first retries
   // pillow the patches and let edge nodes go only where hexes stay poor, the next ones do the
   // same without the pillows (the pillowed hexes are thinner, and some cases reach the bar
   // only with many rim nodes let go with them, few without), the last ones let every edge node
@@ -267,6 +271,10 @@ struct FitFigures {
 // `volumes` (rectilinear bodies are exact) and leaves the mesh bit-identical.
 // True when a solid goes to the 3D method (neither rectilinear nor an extrusion along an axis).
 bool UsesGeneralMethod(const PreparedSolids& solids);
+
+// kInvalidArgument naming the first option out of range (FitBoundaries' own check, retries
+// included; GenerateMesh checks them once before its attempts).
+Status ValidateFitOptions(const FitOptions& options);
 
 // The options of one attempt: `options` with `attempt`'s settings and no retries (FitBoundaries
 // runs its retries so; GenerateMesh too when it judges the attempts by the improved mesh).

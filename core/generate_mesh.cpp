@@ -87,6 +87,8 @@ class HookThread {
 Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options, const RunContext& ctx) {
   std::vector<std::pair<std::string, double>> seconds;
   StageClock clock(seconds);
+  // The fit's options, retries too, before any work (GenerateMesh may run the retries itself).
+  if (Status valid = ValidateFitOptions(options.fit); !valid) return valid.error();
   auto recognized = RecognizeShapes(model, options.recognize, ctx);
   if (!recognized) return recognized.error();
   Recognition recognition = std::move(recognized.value());
@@ -148,7 +150,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       RestoreOptions ro;
       ro.bar = fit.retry_below;
       ro.improve = options.improve;
-      auto r = RestoreFeatureNodes(m, out.fit.released_nodes, ro, ctx);
+      auto r = RestoreFeatureNodes(m, out.fit.released_nodes, ro, ctx, &slides);
       if (!r) return r.error();
       out.restore = *r;
       if (out.restore.restored > 0) {
@@ -201,20 +203,23 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       return r.improve.min_sj_after > b.improve.min_sj_after;
     };
     std::uint64_t attempts = 1;
-    double seconds = kept.fit.seconds;
+    double fit_seconds = kept.fit.seconds;
     for (std::size_t i = 0; i < options.fit.retries.size() && !done(kept, i); ++i) {
+      ctx.note(LogLevel::kInfo, "fit: attempt " + std::to_string(i + 2) + " (the kept one left " +
+                                    std::to_string(kept.fit.feature_nodes_released) + " edge nodes off, min " +
+                                    Fixed(kept.improve.min_sj_after) + ")");
       HexMesh trial = *input;
       auto r = fit_and_improve(trial, WithAttempt(options.fit, options.fit.retries[i]));
       if (!r) return r.error();
       ++attempts;
-      seconds += r->fit.seconds;
+      fit_seconds += r->fit.seconds;
       if (better(*r, kept)) {
         kept = std::move(r.value());
         mesh.value() = std::move(trial);
       }
     }
     kept.fit.attempts = attempts;
-    kept.fit.seconds = seconds;
+    kept.fit.seconds = fit_seconds;
   }
   if (options.extruded_refit == ExtrudedRefit::kWhenPoor && kept.fit.solids > 0 &&
       kept.improve.min_sj_after < options.extruded_refit_below &&
@@ -231,13 +236,13 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     auto refitted = fit_and_improve(*built, again);
     if (!refitted) return refitted.error();
     const std::uint64_t attempts = kept.fit.attempts + refitted->fit.attempts;  // both fits count
-    const double seconds = kept.fit.seconds + refitted->fit.seconds;
+    const double fit_seconds = kept.fit.seconds + refitted->fit.seconds;
     if (refitted->improve.min_sj_after > kept.improve.min_sj_after) {
       mesh.value() = std::move(built.value());
       kept = std::move(refitted.value());
     }
     kept.fit.attempts = attempts;
-    kept.fit.seconds = seconds;
+    kept.fit.seconds = fit_seconds;
   }
   const ImproveFigures& improved = kept.improve;
   ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved.min_sj_before) + " -> " +

@@ -191,8 +191,8 @@ enum class RestoreFeatures {
 
 // How GenerateMesh chooses among the 3D method's fit attempts (FitOptions::retries).
 enum class FitAttemptChoice {
-  // FitBoundaries' own choice, by the fitted mesh before the improvement stage (the method
-  // before 2026-12-21).
+  // FitBoundaries' own choice, by the fitted mesh before the improvement stage (the choice
+  // made before 2026-12-21; the kept attempt is then improved and restored as below).
   kByFittedMesh,
   // Each attempt is improved (ImproveQuality) and its released rim nodes put back
   // (RestoreFeatureNodes, with restore_features kAfterImprove) before it is judged, by the same
@@ -205,7 +205,9 @@ enum class FitAttemptChoice {
   // attempt left a hex inverted (-0.083, 2 rim nodes let go) ends at 0.360 with all 90 rim
   // nodes held, where the fit's own choice kept an attempt without pillows and 1 of 61 off
   // (bench/results/2026-12-21-attempts-by-improved-mesh.txt). Cost: each retry also runs
-  // the improvement and restoring (the first attempt's are run anyway).
+  // the improvement and restoring (the first attempt's are run anyway), and an attempt that
+  // holds the rims between the bar and the target is retried. MeshResult::improve and
+  // restore are the kept attempt's; the stage times ("fit", "improve") cover every attempt.
   kByImprovedMesh,
 };
 

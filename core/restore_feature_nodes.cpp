@@ -10,7 +10,8 @@
 namespace hexmesh {
 
 Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<ReleasedFeatureNode>& released,
-                                           const RestoreOptions& options, const RunContext& ctx) {
+                                           const RestoreOptions& options, const RunContext& ctx,
+                                           const SurfaceSlides* slides) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!(options.bar > -1 && options.bar <= 1)) return InvalidArgument("restore: bar must be in (-1, 1]");
   if (options.max_rounds < 0 || options.max_single < 0) return InvalidArgument("restore: max_rounds and max_single must be >= 0");
@@ -58,7 +59,7 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
       if (set[i])
         for (int a = 0; a < 3; ++a) mesh.xyz[3 * released[i].node + a] = released[i].on_edge[a];
     ++fig.rounds;
-    auto improved = ImproveQuality(mesh, options.improve, ctx);
+    auto improved = ImproveQuality(mesh, options.improve, ctx, slides);
     if (!improved) {
       mesh.xyz = saved;
       return improved.error();

@@ -45,8 +45,11 @@ struct RestoreFigures {
 };
 
 // `released`: FitFigures::released_nodes of the fit that made `mesh` (node ids of `mesh`).
+// `slides`: the curved-surface nodes the improvement runs may slide (as ImproveQuality's; the
+// released nodes are not among FitFigures::surface_nodes), or none: they stay put.
 // Errors: kInvalidArgument for a node id out of range or bad options, kCancelled.
 Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<ReleasedFeatureNode>& released,
-                                           const RestoreOptions& options, const RunContext& ctx);
+                                           const RestoreOptions& options, const RunContext& ctx,
+                                           const SurfaceSlides* slides = nullptr);
 
 }  // namespace hexmesh

@@ -1119,11 +1119,13 @@ TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
     for (int where = 0; where < 2; ++where) {
       GenerateOptions o;
       if (where == 0) o.fit.untangle_below = t;
-      else o.fit.retries.assign(1, FitAttempt{t, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches});
+      else o.fit.retries.back().untangle_below = t;  // the last retry, which a run may never reach
       const auto r = GenerateMesh(m, o, {});
       ASSERT_FALSE(r.ok()) << t;
       EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
-      EXPECT_NE(r.error().message.find("untangling threshold"), std::string::npos) << r.error().message;
+      EXPECT_NE(r.error().message.find(where == 0 ? "fit untangling threshold" : "fit retry untangling threshold"),
+                std::string::npos)
+          << r.error().message;
     }
   }
 }

@@ -356,12 +356,7 @@ TEST(ImproveQuality, GenerateMeshRunsItBeforeMeasuring) {
 // above the target, rise too; the soft-min's gradient weighs those two and points where the
 // worst hex falls. The least-norm direction of the active gradients climbs.
 TEST(ImproveQuality, TheActiveSetClimbsWhereTheSoftMinStalls) {
-  Model m;
-  m.domain.box = {Eigen::Vector3d::Constant(-20), Eigen::Vector3d::Constant(20)};
-  m.domain.material = 1;
-  m.domain.name = "air";
-  m.density.base_size = 4;
-  m.density.bubbles.push_back({{0, 0, 0}, 16.0, 1.5});
+  Model m = testing::AirBoxWithBubble(20, 4, 16.0, 1.5);
   Prism p;
   p.axis = Axis::kZ;
   p.low = -20;

@@ -147,4 +147,14 @@ Model ECoreModel(bool vertex_bubbles) {
   return m;
 }
 
+Model AirBoxWithBubble(double half, double base_size, double bubble_radius, double bubble_size) {
+  Model m;
+  m.domain.box = {Eigen::Vector3d::Constant(-half), Eigen::Vector3d::Constant(half)};
+  m.domain.material = 1;
+  m.domain.name = "air";
+  m.density.base_size = base_size;
+  m.density.bubbles.push_back({{0, 0, 0}, bubble_radius, bubble_size});
+  return m;
+}
+
 }  // namespace hexmesh::testing

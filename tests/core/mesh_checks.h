@@ -31,6 +31,10 @@ double LongestEdge(const HexMesh& mesh, std::size_t h);
 
 Model ECoreModel(bool vertex_bubbles);
 
+// An air box (material 1, "air") from -half to half on every axis, of base size `base_size`,
+// with one bubble at the origin of `bubble_radius` and `bubble_size` (model length units).
+Model AirBoxWithBubble(double half, double base_size, double bubble_radius, double bubble_size);
+
 // A fixed-seed generator for the random-model tests (Knuth's MMIX LCG, the top 53 bits as a
 // double in [0, 1)), so every run and machine sees the same models.
 class TestRandom {

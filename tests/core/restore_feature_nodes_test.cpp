@@ -2,7 +2,8 @@
 // the nodes on sharp edges: the improvement stage holds them (they lie on two boundary
 // planes), as it holds a tilted cylinder's rim nodes. A "released" node is one moved along
 // its edge; its edge point is where it was. Checked: what comes back onto its edge, the
-// recomputed scaled Jacobians, and a bit-identical mesh when nothing can come back.
+// recomputed scaled Jacobians, and a bit-identical mesh when nothing can come back. And on a
+// tilted cylinder, the improvement runs sliding its surface nodes (SurfaceSlides).
 #include "core/restore_feature_nodes.h"
 
 #include <algorithm>
@@ -109,6 +110,64 @@ TEST(RestoreFeatureNodes, TheNodesAtThePoorHexesStayReleasedAndTheOthersComeBack
   EXPECT_EQ(mesh.node(a), ra.on_edge);
   EXPECT_EQ(mesh.node(b), b_released);
   EXPECT_GE(MinSj(mesh), 0.3);
+}
+
+// A tilted cylinder (bench/tilted_cylinders.py --random 12 --seed 23, case 7) fitted by the
+// first retry's settings alone (untangling below 0.6, pillows), which let two rim nodes go,
+// then improved. With the cylinder's surface nodes held in place the improvement runs put
+// one back; sliding on the cylinder they put back both, and the hexes stay at the bar. The
+// surface nodes stay on the surface.
+TEST(RestoreFeatureNodes, SlidingSurfaceNodesPutBackMoreRimNodes) {
+  Model m = testing::AirBoxWithBubble(40, 4, 36, 1.34);
+  Cylinder c;
+  c.base = {0.46, 5.25, 20.78};
+  c.axis = {12.48, -7.53, -27.3};
+  c.radius = 9.82;
+  m.bodies.push_back({"iron", 2, c});
+  const GenerateOptions o;
+  auto recognized = RecognizeShapes(m, o.recognize, {});
+  ASSERT_TRUE(recognized.ok()) << recognized.error().message;
+  auto planned = PlanRefinement(m, *recognized, o.refine, kDefaultMaxElements, {});
+  ASSERT_TRUE(planned.ok()) << planned.error().message;
+  auto mesh = BuildMesh(m, *planned, {});
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  auto fit = FitBoundaries(*mesh, m, recognized->solids, WithAttempt(o.fit, o.fit.retries.front()), {});
+  ASSERT_TRUE(fit.ok()) << fit.error().message;
+  ASSERT_EQ(fit->released_nodes.size(), 2u);
+  SurfaceSlides slides;
+  for (const SurfaceNode& n : fit->surface_nodes) {
+    slides.nodes.push_back(n.node);
+    slides.surface.push_back(n.body);
+  }
+  const PreparedSolid& solid = *recognized->solids.by_body[0];
+  slides.project = [&](int, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* normal) {
+    const SurfacePoint sp = solid.index->Closest(p);
+    *on = sp.point;
+    *normal = sp.normal;
+  };
+  ASSERT_TRUE(ImproveQuality(*mesh, o.improve, {}, &slides).ok());
+  RestoreOptions ro;
+  ro.improve = o.improve;
+  HexMesh fixed = *mesh, sliding = *mesh;
+  const auto held = RestoreFeatureNodes(fixed, fit->released_nodes, ro, {});
+  const auto slid = RestoreFeatureNodes(sliding, fit->released_nodes, ro, {}, &slides);
+  ASSERT_TRUE(held.ok()) << held.error().message;
+  ASSERT_TRUE(slid.ok()) << slid.error().message;
+  EXPECT_EQ(held->restored, 1u);
+  EXPECT_EQ(slid->restored, 2u);
+  for (const ReleasedFeatureNode& r : fit->released_nodes) EXPECT_EQ(sliding.node(r.node), r.on_edge);
+  EXPECT_GE(MinSj(sliding), 0.3);  // recomputed
+  EXPECT_EQ(sliding.hexes, mesh->hexes);
+  // The cylinder's surface nodes, moved or not, on the cylinder (its wall or caps).
+  const Eigen::Vector3d u = c.axis.normalized();
+  double farthest = 0.0;
+  for (std::uint32_t v : slides.nodes) {
+    const Eigen::Vector3d d = sliding.node(v) - c.base;
+    const double t = d.dot(u), radial = (d - t * u).norm();
+    const double off_wall = std::abs(radial - c.radius), off_cap = std::min(std::abs(t), std::abs(t - c.axis.norm()));
+    farthest = std::max(farthest, std::min(off_wall, off_cap));
+  }
+  EXPECT_LT(farthest, 0.05);  // the tessellation's chords (r 9.82, bubble size 1.34)
 }
 
 TEST(RestoreFeatureNodes, NothingToDoAndBadInput) {
