@@ -43,9 +43,9 @@ Result<FitFigures> Fitter::Run() {
     std::vector<SheetFace> faces = FindSolidFaces(inc, general);
     fig_.interface_quads += faces.size();
     Project3D(inc, faces);
-    const bool pillows = PillowsRun();
+    const bool pillows = PillowsRun(), local_pillows = LocalPillowsRun();
     std::vector<FaceKey> keys;
-    if (pillows)
+    if (pillows || local_pillows)
       for (const SheetFace& sf : faces) keys.push_back(FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face));
     if (options_.padding == PaddingLayers::kBothSides) PadMaterials(inc, faces);
     if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
@@ -53,6 +53,10 @@ Result<FitFigures> Fitter::Run() {
     // no good), and the mesh is untangled again.
     if (pillows) {
       PillowPatches(keys);
+      if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
+    } else if (local_pillows && !fig_.released_nodes.empty()) {
+      const std::vector<char> only = QuadsAtReleasedNodes(keys, options_.released_pillow_rings);
+      PillowPatches(keys, &only);
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
     }
   } else if (options_.untangling == Untangling::kPoorHexes &&
@@ -303,6 +307,7 @@ FitOptions WithAttempt(const FitOptions& options, const FitAttempt& attempt) {
   one.padding_normals = attempt.padding_normals;
   one.feature_nodes = attempt.feature_nodes;
   one.patch_pillows = attempt.patch_pillows;
+  one.released_pillow_rings = attempt.released_pillow_rings;
   return one;
 }
 
@@ -314,12 +319,40 @@ Status ValidateFitOptions(const FitOptions& options) {
                            std::to_string(options.extruded_padding_depth) + ")");
   if (options.smoothing_sweeps < 0)
     return InvalidArgument("fit smoothing sweeps must be >= 0 (got " + std::to_string(options.smoothing_sweeps) + ")");
-  for (const FitAttempt& a : options.retries)
+  auto rings_ok = [](int rings) { return rings >= 0 && rings <= 8; };
+  for (const FitAttempt& a : options.retries) {
     if (!(a.untangle_below > 0 && a.untangle_below <= 1))
       return InvalidArgument("fit retry untangling threshold must be in (0, 1] (got " + std::to_string(a.untangle_below) + ")");
+    if (!rings_ok(a.released_pillow_rings))
+      return InvalidArgument("fit retry pillow rings must be in [0, 8] (got " + std::to_string(a.released_pillow_rings) + ")");
+  }
+  if (!rings_ok(options.released_pillow_rings))
+    return InvalidArgument("fit pillow rings must be in [0, 8] (got " + std::to_string(options.released_pillow_rings) + ")");
   if (!(options.untangle_below > 0 && options.untangle_below <= 1))
     return InvalidArgument("fit untangling threshold must be in (0, 1] (got " + std::to_string(options.untangle_below) + ")");
   return {};
+}
+
+bool AttemptJudge::Better(const AttemptScore& r, const AttemptScore& b) const {
+  if (r.inverted != b.inverted) return r.inverted < b.inverted;
+  const bool rm = MeetsTheBar(r), bm = MeetsTheBar(b);
+  if (rm != bm) return rm;
+  if (rm && r.released != b.released) return r.released < b.released;
+  return r.min_sj > b.min_sj;
+}
+
+bool AttemptJudge::Done(const AttemptScore& best, std::size_t next) const {
+  // (An attempt that lets nodes go where poor hexes stay includes the attempt that holds
+  // them: its first untangling is that one, so there is no holding attempt to make apart.)
+  return MeetsTheBar(best) && ((best.released == 0 && best.min_sj >= held_min_) || next >= options_.retries.size() ||
+                               options_.retries[next].feature_nodes == FeatureNodes::kFree);
+}
+
+bool AttemptJudge::Makes(const AttemptScore& best, std::size_t i) {
+  if (i >= options_.retries.size()) return false;
+  if (options_.retries[i].patch_pillows != PatchPillows::kAtReleasedEdgeNodes) return true;
+  if (local_pillows_ < 0) local_pillows_ = !(MeetsTheBar(best) && best.released == 0);
+  return local_pillows_ == 1;
 }
 
 Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
@@ -333,41 +366,26 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   std::optional<HexMesh> input;
   if (may_retry) input = mesh;
   Result<FitFigures> best = Fitter(mesh, model, solids, options, ctx).Run();
-  auto good = [&](const FitFigures& f) { return f.inverted_after_fit == 0 && f.min_sj_after_fit >= options.retry_below; };
-  // Done when the best attempt meets the bar with every edge node on its edge, or meets it
-  // with some let go and the next attempt would not hold them (none left, or kFree). (An
-  // attempt that lets nodes go where poor hexes stay includes the attempt that holds them:
-  // its first untangling is that one, so there is no holding attempt to make apart.)
-  auto done = [&](const FitFigures& f, std::size_t next) {
-    return good(f) && (f.feature_nodes_released == 0 || next >= options.retries.size() ||
-                       options.retries[next].feature_nodes == FeatureNodes::kFree);
-  };
-  // Fewer inverted hexes, then meeting the bar, then fewer edge nodes off their edges (when
-  // both meet it), then the higher minimum.
-  auto better = [&](const FitFigures& r, const FitFigures& b) {
-    if (r.inverted_after_fit != b.inverted_after_fit) return r.inverted_after_fit < b.inverted_after_fit;
-    if (good(r) != good(b)) return good(r);
-    if (good(r) && r.feature_nodes_released != b.feature_nodes_released)
-      return r.feature_nodes_released < b.feature_nodes_released;
-    return r.min_sj_after_fit > b.min_sj_after_fit;
-  };
-  if (!best || !may_retry || done(*best, 0)) {
+  auto score = [](const FitFigures& f) { return AttemptScore{f.inverted_after_fit, f.min_sj_after_fit, f.feature_nodes_released}; };
+  AttemptJudge judge(options, options.retry_below);
+  if (!best || !may_retry || judge.Done(score(*best), 0)) {
     if (best) best->attempts = 1;
     return best;
   }
   std::uint64_t attempts = 1;
   double seconds = best->seconds;
   for (std::size_t i = 0; i < options.retries.size(); ++i) {
+    if (!judge.Makes(score(*best), i)) continue;
     HexMesh trial = *input;
     Result<FitFigures> r = Fitter(trial, model, solids, WithAttempt(options, options.retries[i]), ctx).Run();
     ++attempts;
     if (!r) return r;
     seconds += r->seconds;
-    if (better(*r, *best)) {
+    if (judge.Better(score(*r), score(*best))) {
       best = std::move(r);
       mesh = std::move(trial);
     }
-    if (done(*best, i + 1)) break;
+    if (judge.Done(score(*best), i + 1)) break;
   }
   best->attempts = attempts;
   best->seconds = seconds;

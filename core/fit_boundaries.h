@@ -130,6 +130,11 @@ enum class SheetPastCaps {
 enum class PatchPillows {
   kNone,       // the interface quads as the lattice gives them (the method before 2026-12-20)
   kEachPatch,  // a pillow around the padding of each patch of a solid with sharp edges (default)
+  // None first; then, where the untangling left sharp-edge nodes off their edges, one pillow
+  // around the padding of the interface quads at them (FitOptions::released_pillow_rings), and
+  // the mesh untangled again. Where the staircase turns at a few rim nodes and the patch-wide
+  // pillow's thin hexes tangle (retries; bench/results/2026-12-21-local-pillows.txt).
+  kAtReleasedEdgeNodes,
 };
 
 // One attempt of the 3D method (see FitOptions::retries).
@@ -139,6 +144,7 @@ struct FitAttempt {
   PaddingNormals padding_normals = PaddingNormals::kSnappedPatches;
   FeatureNodes feature_nodes = FeatureNodes::kStayOnFeatures;
   PatchPillows patch_pillows = PatchPillows::kEachPatch;
+  int released_pillow_rings = 1;  // FitOptions::released_pillow_rings
 };
 
 struct FitOptions {
@@ -168,12 +174,15 @@ struct FitOptions {
   ExtrudedUntangling extruded_untangling = ExtrudedUntangling::kOff;
   SheetPastCaps sheet_past_caps = SheetPastCaps::kTapered;
   PatchPillows patch_pillows = PatchPillows::kEachPatch;
+  // PatchPillows::kAtReleasedEdgeNodes: the pillowed quads are those with a released node (0),
+  // and those sharing a node with them, this many times over (rings of quads). [0, 8], default 1.
+  int released_pillow_rings = 1;
   // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
   // [-1, 1], default 0.3, the bar), or reaches it only with nodes let go off sharp
   // edges, the fit is made again from the input mesh with each of `retries` in turn: until one
   // reaches it with every edge node held, or, once only kFree attempts are left, until one
   // reaches it at all. Kept: the fewest inverted hexes, then reaching the bar, then the fewest
-  // edge nodes off their edges, then the highest minimum. Which settings reach it is chaotic
+  // edge nodes off their edges, then the highest minimum (AttemptJudge). Which settings reach it is chaotic
   // in the node positions (a rounding difference can decide), so further attempts catch most
   // of the cases the first leaves; they cost time only in those cases. (This is
   // FitBoundaries' own rule; GenerateMesh by default judges each attempt after improving it
@@ -181,10 +190,15 @@ struct FitOptions {
   // pipeline.h.) The first retries
   // pillow the patches and let edge nodes go only where hexes stay poor, the next ones do the
   // same without the pillows (the pillowed hexes are thinner, and some cases reach the bar
-  // only with many rim nodes let go with them, few without), the last ones let every edge node
+  // only with many rim nodes let go with them, few without), the next ones pillow only the
+  // quads at the edge nodes still let go (kAtReleasedEdgeNodes: where the patch-wide pillow's
+  // thin hexes tangle at a rim but a turn of the staircase needs its ring quad; rings 1, 2 and
+  // 0, then the other settings at ring 1; made only when the attempts before them leave edge
+  // nodes off, AttemptJudge::Makes), the last ones let every edge node
   // leave its edge, without pillows (validity before crisp edges). Thresholds in (0, 1];
   // empty: one attempt.
-  static constexpr PatchPillows kPillows = PatchPillows::kEachPatch, kNoPillows = PatchPillows::kNone;
+  static constexpr PatchPillows kPillows = PatchPillows::kEachPatch, kNoPillows = PatchPillows::kNone,
+                                kLocal = PatchPillows::kAtReleasedEdgeNodes;
   double retry_below = 0.3;
   std::vector<FitAttempt> retries = {
       {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kPillows},
@@ -196,6 +210,13 @@ struct FitOptions {
       {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kNoPillows},
       {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kNoPillows},
       {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor, kNoPillows},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 1},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 2},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 0},
+      {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 1},
+      {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 1},
+      {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 1},
+      {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor, kLocal, 1},
       {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
       {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
       {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
@@ -266,9 +287,6 @@ struct FitFigures {
   double seconds = 0.0;
 };
 
-// Fits `mesh` (as BuildMesh made it from `model`) to the model's solids. `solids` are the
-// prepared solids of the model (PrepareSolids), in body order. With no solids it only fills
-// `volumes` (rectilinear bodies are exact) and leaves the mesh bit-identical.
 // True when a solid goes to the 3D method (neither rectilinear nor an extrusion along an axis).
 bool UsesGeneralMethod(const PreparedSolids& solids);
 
@@ -280,6 +298,54 @@ Status ValidateFitOptions(const FitOptions& options);
 // runs its retries so; GenerateMesh too when it judges the attempts by the improved mesh).
 FitOptions WithAttempt(const FitOptions& options, const FitAttempt& attempt);
 
+// The figures the 3D method's attempts are judged by (FitOptions::retries): those of the
+// fitted mesh (FitBoundaries) or of the improved one (GenerateMesh, FitAttemptChoice).
+struct AttemptScore {
+  std::uint64_t inverted = 0;  // hexes with scaled Jacobian <= 0
+  double min_sj = 0.0;         // the lowest scaled Jacobian, [-1, 1]
+  std::uint64_t released = 0;  // sharp-edge nodes left off their edges
+};
+
+// How the 3D method's attempts are chosen and when the retries stop (FitOptions::retries),
+// for FitBoundaries' own retries and GenerateMesh's (FitAttemptChoice). Holds a reference to
+// the options: they outlive it.
+class AttemptJudge {
+ public:
+  // `held_min`: an attempt that meets the bar with every edge node held ends the retries once
+  // its minimum reaches this too (FitBoundaries: the bar; GenerateMesh: the improvement
+  // stage's target, since a later attempt may hold the nodes higher).
+  AttemptJudge(const FitOptions& options, double held_min) : options_(options), held_min_(held_min) {}
+
+  // No inverted hex, and the minimum at or above options.retry_below.
+  bool MeetsTheBar(const AttemptScore& a) const { return a.inverted == 0 && a.min_sj >= options_.retry_below; }
+
+  // Whether attempt `r` beats `b`: fewer inverted hexes, then meeting the bar, then (both
+  // meeting it) fewer edge nodes off their edges, then the higher minimum.
+  bool Better(const AttemptScore& r, const AttemptScore& b) const;
+
+  // Whether the retries stop before retries[next] (next == retries.size(): none left), with
+  // `best` the best attempt so far: it meets the bar, and holds every edge node at held_min
+  // or above, or no retry is left, or retries[next] lets every edge node go
+  // (FeatureNodes::kFree: it cannot hold more).
+  bool Done(const AttemptScore& best, std::size_t next) const;
+
+  // Whether retries[i] is made (call in order, once per retry not Done). The attempts with
+  // pillows only at the released edge nodes (PatchPillows::kAtReleasedEdgeNodes) are made only
+  // when the best attempt before the first of them leaves edge nodes off (or misses the bar):
+  // they hold the nodes others let go, and where none is let go they would only trade the
+  // patch-wide pillows' ring quads for a higher minimum (the README's cylinder: 178 rim nodes
+  // at 0.336 for 118 at 0.379, its rims covered less closely).
+  bool Makes(const AttemptScore& best, std::size_t i);
+
+ private:
+  const FitOptions& options_;
+  double held_min_;
+  int local_pillows_ = -1;  // whether the kAtReleasedEdgeNodes attempts are made; -1: not decided
+};
+
+// Fits `mesh` (as BuildMesh made it from `model`) to the model's solids. `solids` are the
+// prepared solids of the model (PrepareSolids), in body order. With no solids it only fills
+// `volumes` (rectilinear bodies are exact) and leaves the mesh bit-identical.
 // Errors: kInvalidArgument for bad options, kCancelled when ctx's flag is raised.
 Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,
                                  const FitOptions& options, const RunContext& ctx);

@@ -1,6 +1,7 @@
 // The 3D method's pillows around the padding of each patch of a solid with sharp edges
 // (PatchPillows::kEachPatch, fit_boundaries.h): every edge of a patch's border gets a ring
-// quad on the patch's side, so no interface quad has two edges on a sharp edge.
+// quad on the patch's side, so no interface quad has two edges on a sharp edge. With
+// kAtReleasedEdgeNodes, the same for the quads around the edge nodes the untangling let go.
 #include "core/fitter.h"
 
 namespace hexmesh::fit_detail {
@@ -42,7 +43,20 @@ void Fitter::PlacePillowCopies(std::size_t hexes_before, std::size_t nodes_befor
     for (int a = 0; a < 3; ++a) mesh_.xyz[3 * c + a] = q[a];
 }
 
-void Fitter::PillowPatches(const std::vector<FaceKey>& keys) {
+std::vector<char> Fitter::QuadsAtReleasedNodes(const std::vector<FaceKey>& keys, int rings) const {
+  std::unordered_set<std::uint32_t> nodes;
+  for (const ReleasedFeatureNode& r : fig_.released_nodes) nodes.insert(r.node);
+  std::vector<char> only(keys.size(), 0);
+  for (int ring = 0;; ++ring) {
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      for (std::uint32_t v : keys[i]) only[i] = only[i] || nodes.count(v) > 0;
+    if (ring == rings) return only;
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      if (only[i]) nodes.insert(keys[i].begin(), keys[i].end());
+  }
+}
+
+void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<char>* only) {
   // One record per side of each interface quad to pillow: hex, local face, solid, patch. Hex
   // ids and local faces survive PadSide (it renumbers the nodes of its side's hexes in
   // place), so the records follow the quads while their nodes change.
@@ -57,6 +71,7 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys) {
     const Incidence inc(mesh_.hexes, mesh_.node_count());
     for (std::size_t i = 0; i < keys.size(); ++i) {
       if (face_patch_[i] < 0 || FeaturesOf(solid_of_face_[i]).patch_triangles.size() < 2) continue;
+      if (only != nullptr && !(*only)[i]) continue;
       // The two hexes on the quad now: its padding hexes.
       const FaceKey sorted = Sorted(keys[i]);
       for (const std::uint32_t* it = inc.begin(keys[i][0]); it != inc.end(keys[i][0]); ++it) {

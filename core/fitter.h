@@ -543,8 +543,12 @@ class Fitter {
   bool PillowsRun() const {
     return options_.patch_pillows == PatchPillows::kEachPatch && options_.padding == PaddingLayers::kBothSides;
   }
+  bool LocalPillowsRun() const {
+    return options_.patch_pillows == PatchPillows::kAtReleasedEdgeNodes && options_.padding == PaddingLayers::kBothSides;
+  }
 
-  // PatchPillows::kEachPatch, after the padding and its untangling: `keys` are the 3D
+  // PatchPillows::kEachPatch (and kAtReleasedEdgeNodes, with `only`), after the padding and
+  // its untangling: `keys` are the 3D
   // interface quads as projected (before the padding), face_patch_ their patches. Patch by
   // patch (but those on an exact axis plane), the padding hexes on both sides of the patch's
   // quads are pillowed (PadSide on the faces bounding them, its copies then placed by
@@ -552,7 +556,12 @@ class Fitter {
   // the patch and are smoothed along it, kPillowSmoothingSweeps times; the nodes of the
   // patches' borders go onto their feature edge. Run untangles again afterwards.
   static constexpr int kPillowSmoothingSweeps = 4;
-  void PillowPatches(const std::vector<FaceKey>& keys);
+  // `only`: when given, the quads of `keys` to pillow (one flag per key); the others are not.
+  void PillowPatches(const std::vector<FaceKey>& keys, const std::vector<char>* only = nullptr);
+
+  // PatchPillows::kAtReleasedEdgeNodes: the flags of `keys` (as PillowPatches') whose quads
+  // have a node of fig_.released_nodes, or share a node with such a quad (`rings` times).
+  std::vector<char> QuadsAtReleasedNodes(const std::vector<FaceKey>& keys, int rings) const;
 
   // Where PillowPatches' copies go: the pillow (PadSide) made the hexes from hexes_before on
   // and the nodes from nodes_before on, its copies.

@@ -184,28 +184,18 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   if (!first) return first.error();
   FittedAndImproved kept = std::move(first.value());
   if (judge_improved) {
-    // FitBoundaries' order, on the improved meshes (FitAttemptChoice).
-    const double bar = options.fit.retry_below;
-    auto good = [&](const FittedAndImproved& a) { return a.inverted == 0 && a.improve.min_sj_after >= bar; };
-    // Past the bar, an attempt that holds every edge node but stays below the improvement
-    // target is not the end yet: a later one may hold them higher.
-    auto done = [&](const FittedAndImproved& a, std::size_t next) {
-      const bool held_at_target =
-          a.fit.feature_nodes_released == 0 && a.improve.min_sj_after >= options.improve.target_min_sj;
-      return good(a) && (held_at_target || next >= options.fit.retries.size() ||
-                         options.fit.retries[next].feature_nodes == FeatureNodes::kFree);
+    // FitBoundaries' order, on the improved meshes (FitAttemptChoice). Past the bar, an
+    // attempt that holds every edge node but stays below the improvement target is not the
+    // end yet: a later one may hold them higher.
+    auto score = [](const FittedAndImproved& a) {
+      return AttemptScore{a.inverted, a.improve.min_sj_after, a.fit.feature_nodes_released};
     };
-    auto better = [&](const FittedAndImproved& r, const FittedAndImproved& b) {
-      if (r.inverted != b.inverted) return r.inverted < b.inverted;
-      if (good(r) != good(b)) return good(r);
-      if (good(r) && r.fit.feature_nodes_released != b.fit.feature_nodes_released)
-        return r.fit.feature_nodes_released < b.fit.feature_nodes_released;
-      return r.improve.min_sj_after > b.improve.min_sj_after;
-    };
+    AttemptJudge judge(options.fit, options.improve.target_min_sj);
     std::uint64_t attempts = 1;
     double fit_seconds = kept.fit.seconds;
-    for (std::size_t i = 0; i < options.fit.retries.size() && !done(kept, i); ++i) {
-      ctx.note(LogLevel::kInfo, "fit: attempt " + std::to_string(i + 2) + " (the kept one left " +
+    for (std::size_t i = 0; i < options.fit.retries.size() && !judge.Done(score(kept), i); ++i) {
+      if (!judge.Makes(score(kept), i)) continue;
+      ctx.note(LogLevel::kInfo, "fit: attempt " + std::to_string(attempts + 1) + " (the kept one left " +
                                     std::to_string(kept.fit.feature_nodes_released) + " edge nodes off, min " +
                                     Fixed(kept.improve.min_sj_after) + ")");
       HexMesh trial = *input;
@@ -213,7 +203,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       if (!r) return r.error();
       ++attempts;
       fit_seconds += r->fit.seconds;
-      if (better(*r, kept)) {
+      if (judge.Better(score(*r), score(kept))) {
         kept = std::move(r.value());
         mesh.value() = std::move(trial);
       }

@@ -716,15 +716,20 @@ TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
 
 // A tilted cylinder whose pillowed first attempt the fit judges poor but the improvement
 // stage raises above the bar with every rim node on its rim. Judged by the fitted mesh
-// (FitAttemptChoice::kByFittedMesh, the control) the retries end in an attempt that keeps
-// rim nodes off the rims even after RestoreFeatureNodes; judged by the improved mesh (the
-// default) an earlier attempt is kept, with every rim node held (both rims covered all
-// around, measured here from the mesh).
+// (FitAttemptChoice::kByFittedMesh, the control) the retries before the local pillows
+// (PatchPillows::kAtReleasedEdgeNodes, which hold this case's rims too, later; left out of the
+// control) end in an attempt that keeps rim nodes off the rims even after
+// RestoreFeatureNodes; judged by the improved mesh (the default) an earlier attempt is kept,
+// with every rim node held (both rims covered all around, measured here from the mesh).
 TEST(FitBoundaries, AttemptsJudgedByTheImprovedMeshHoldTheRims) {
   const Cylinder c = MakeCylinder({24.55, 3.69, 10.49}, {-44.04, -3.5, -5.91}, 10.12);
   const Model m = CylinderInBubble(c);
   GenerateOptions by_fit;
   by_fit.fit_attempt_choice = FitAttemptChoice::kByFittedMesh;
+  auto& retries = by_fit.fit.retries;
+  retries.erase(std::remove_if(retries.begin(), retries.end(),
+                               [](const FitAttempt& a) { return a.patch_pillows == PatchPillows::kAtReleasedEdgeNodes; }),
+                retries.end());
   const auto control = GenerateMesh(m, by_fit, {});
   const auto out = GenerateMesh(m, {}, {});
   ASSERT_TRUE(control.ok()) << control.error().message;
@@ -753,7 +758,7 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   without.restore_features = RestoreFeatures::kOff;  // the fit's own result
   auto& retries = without.fit.retries;
   retries.erase(std::remove_if(retries.begin(), retries.end(),
-                               [](const FitAttempt& a) { return a.patch_pillows == PatchPillows::kEachPatch; }),
+                               [](const FitAttempt& a) { return a.patch_pillows != PatchPillows::kNone; }),
                 retries.end());
   const auto plain = GenerateMesh(m, without, {});
   const auto pillowed = GenerateMesh(m, {}, {});
@@ -769,6 +774,37 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   EXPECT_LT(widest_gap(pillowed->mesh), widest_gap(plain->mesh));
   EXPECT_LE(widest_gap(pillowed->mesh), 1.5 * 1.34);
   ExpectTheIssuesBars(pillowed->mesh, m, c);
+}
+
+// A tilted cylinder (bench/tilted_cylinders.py --random 12 --seed 83, case 7) whose attempt
+// without pillows (PatchPillows::kNone, one attempt) keeps a rim node off its rim even after
+// RestoreFeatureNodes: a quad where the staircase turns. The same attempt with a pillow around
+// the padding of the quads at the nodes its untangling let go (kAtReleasedEdgeNodes) holds
+// every rim node, with a few more hexes only (the pillow is local), and meets the bars;
+// both rims are covered all around, measured here from the mesh.
+TEST(FitBoundaries, LocalPillowsAtReleasedNodesHoldTheRims) {
+  const Cylinder c = MakeCylinder({22.1, -4.27, -0.88}, {-38.7, 1.84, -13.8}, 9.51);
+  const Model m = CylinderInBubble(c);
+  auto once = [&](PatchPillows p) {
+    GenerateOptions o;
+    o.fit.retries.clear();
+    o.fit.patch_pillows = p;
+    auto out = GenerateMesh(m, o, {});
+    EXPECT_TRUE(out.ok()) << out.error().message;
+    return out;
+  };
+  const auto plain = once(PatchPillows::kNone);
+  const auto local = once(PatchPillows::kAtReleasedEdgeNodes);
+  ASSERT_TRUE(plain.ok() && local.ok());
+  EXPECT_FALSE(plain->fit.features_held);
+  EXPECT_GT(plain->fit.feature_nodes_released, 0u);
+  EXPECT_TRUE(local->fit.features_held);
+  EXPECT_EQ(local->fit.feature_nodes_released, 0u);
+  EXPECT_GT(local->mesh.hex_count(), plain->mesh.hex_count());
+  EXPECT_LT(local->mesh.hex_count(), plain->mesh.hex_count() + plain->mesh.hex_count() / 1000);
+  EXPECT_LE(LargestRimGap(local->mesh, c, 0.0), 2 * 1.34);
+  EXPECT_LE(LargestRimGap(local->mesh, c, c.axis.norm()), 2 * 1.34);
+  ExpectTheIssuesBars(local->mesh, m, c);
 }
 
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
@@ -1108,13 +1144,94 @@ TEST(FitBoundaries, SurfaceNodesSlideOnTheirSurfaceInTheImprovement) {
   EXPECT_GT(moved_on_surface, 0u);
 }
 
-TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
+// The order of the attempts, on made-up scores (FitOptions' default retries, bar 0.3).
+TEST(AttemptJudge, OrdersAttemptsByInvertedThenBarThenReleasedThenMinimum) {
+  const FitOptions options;
+  const AttemptJudge judge(options, 0.35);
+  struct Row {
+    AttemptScore r, b;
+    bool better;
+    const char* why;
+  };
+  const Row rows[] = {
+      {{0, -0.1, 9}, {1, 0.9, 0}, true, "fewer inverted hexes first"},
+      {{0, 0.31, 5}, {0, 0.29, 0}, true, "then meeting the bar"},
+      {{0, 0.31, 0}, {0, 0.60, 1}, true, "then, both past the bar, fewer released nodes"},
+      {{0, 0.40, 2}, {0, 0.35, 2}, true, "then the higher minimum"},
+      {{0, 0.20, 0}, {0, 0.25, 3}, false, "below the bar the released nodes do not count"},
+      {{0, 0.35, 1}, {0, 0.35, 1}, false, "a tie keeps the earlier one"},
+  };
+  for (const Row& row : rows) EXPECT_EQ(judge.Better(row.r, row.b), row.better) << row.why;
+}
+
+TEST(AttemptJudge, StopsWhenTheRimsAreHeldAtTheTargetOrOnlyFreeAttemptsAreLeft) {
+  const FitOptions options;
+  const std::size_t n = options.retries.size();
+  std::size_t first_free = n;
+  for (std::size_t i = 0; i < n && first_free == n; ++i)
+    if (options.retries[i].feature_nodes == FeatureNodes::kFree) first_free = i;
+  ASSERT_LT(first_free, n);
+  ASSERT_GT(first_free, 0u);
+  const AttemptJudge judge(options, 0.35);
+  EXPECT_TRUE(judge.Done({0, 0.36, 0}, 0));            // held at the target
+  EXPECT_FALSE(judge.Done({0, 0.34, 0}, 0));           // held below it: a later one may hold them higher
+  EXPECT_FALSE(judge.Done({0, 0.60, 1}, 0));           // a node off
+  EXPECT_TRUE(judge.Done({0, 0.60, 1}, first_free));   // the rest let every node go
+  EXPECT_FALSE(judge.Done({1, 0.60, 1}, first_free));  // but not before one meets the bar
+  EXPECT_TRUE(judge.Done({0, 0.31, 4}, n));            // none left
+  const AttemptJudge fit_own(options, options.retry_below);  // FitBoundaries': the bar
+  EXPECT_TRUE(fit_own.Done({0, 0.31, 0}, 0));
+}
+
+TEST(AttemptJudge, LocalPillowsAreMadeOnlyWhereTheAttemptsBeforeThemLeaveNodesOff) {
+  const FitOptions options;
+  std::size_t first_local = options.retries.size();
+  for (std::size_t i = 0; i < options.retries.size() && first_local == options.retries.size(); ++i)
+    if (options.retries[i].patch_pillows == PatchPillows::kAtReleasedEdgeNodes) first_local = i;
+  ASSERT_LT(first_local + 1, options.retries.size());
+  ASSERT_EQ(options.retries[first_local + 1].patch_pillows, PatchPillows::kAtReleasedEdgeNodes);
+  {
+    AttemptJudge judge(options, 0.35);
+    EXPECT_TRUE(judge.Makes({0, 0.31, 0}, 0));  // not a local one
+    EXPECT_FALSE(judge.Makes({0, 0.31, 0}, first_local));      // every node held before them
+    EXPECT_FALSE(judge.Makes({0, 0.31, 2}, first_local + 1));  // decided for the group
+  }
+  {
+    AttemptJudge judge(options, 0.35);
+    EXPECT_TRUE(judge.Makes({0, 0.50, 1}, first_local));       // a node off before them
+    EXPECT_TRUE(judge.Makes({0, 0.31, 0}, first_local + 1));   // the group goes on (held below the target)
+  }
+  {
+    AttemptJudge judge(options, 0.35);
+    EXPECT_TRUE(judge.Makes({2, 0.50, 0}, first_local));  // inverted: misses the bar
+  }
+}
+
+// A small tilted cylinder (the 3D method) for the option checks.
+Model SmallTiltedCylinder() {
   Model m = Domain(-16, 16, 4);
-  Cylinder c;
-  c.base = {-4, -4, -8};
-  c.axis = {4, 4, 8};
-  c.radius = 4;
-  m.bodies.push_back({"iron", 2, c});
+  m.bodies.push_back({"iron", 2, MakeCylinder({-4, -4, -8}, {4, 4, 8}, 4)});
+  return m;
+}
+
+TEST(FitBoundaries, BadPillowRingsAreRejected) {
+  const Model m = SmallTiltedCylinder();
+  for (int rings : {-1, 9}) {
+    for (int where = 0; where < 2; ++where) {
+      GenerateOptions o;
+      if (where == 0) o.fit.released_pillow_rings = rings;
+      else o.fit.retries.back().released_pillow_rings = rings;
+      const auto r = GenerateMesh(m, o, {});
+      ASSERT_FALSE(r.ok()) << rings;
+      EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+      EXPECT_NE(r.error().message.find(where == 0 ? "fit pillow rings" : "fit retry pillow rings"), std::string::npos)
+          << r.error().message;
+    }
+  }
+}
+
+TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
+  const Model m = SmallTiltedCylinder();
   for (double t : {0.0, -0.5, 1.5, std::nan("")}) {
     for (int where = 0; where < 2; ++where) {
       GenerateOptions o;
