@@ -55,6 +55,10 @@ Result<FitFigures> Fitter::Run() {
       PillowPatches(keys);
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
     } else if (local_pillows && !fig_.released_nodes.empty()) {
+      // Around the nodes still off their edges. The nodes ReturnToEdges put back stay
+      // released (free to slide off again in the second untangling) outside the pillow's
+      // border, which holds its own again: holding every one again left case 53 of
+      // bench/results/2026-12-21-local-pillows.txt with a rim node off.
       const std::vector<char> only = QuadsAtReleasedNodes(keys, options_.released_pillow_rings);
       PillowPatches(keys, &only);
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);

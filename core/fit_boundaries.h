@@ -22,7 +22,8 @@
 //      its connected interface (copies set off along the true surface normal); then the
 //      hexes left below scaled Jacobian 0.5 are untangled and improved; then the padding of
 //      each patch of a solid with sharp edges is pillowed, so every edge of the patch's
-//      border gets a ring quad on each side (PatchPillows), and untangled again (nodes inside a
+//      border gets a ring quad on each side (PatchPillows; or, in some retries, only the
+//      padding at the edge nodes the untangling let go), and untangled again (nodes inside a
 //      material move, surface nodes slide along the surface, nodes on sharp edges along
 //      the edge; where hexes stay below FitOptions::retry_below, the edge nodes of those
 //      hexes are let go and untangled again, and go back onto their edge afterwards where
@@ -130,10 +131,11 @@ enum class SheetPastCaps {
 enum class PatchPillows {
   kNone,       // the interface quads as the lattice gives them (the method before 2026-12-20)
   kEachPatch,  // a pillow around the padding of each patch of a solid with sharp edges (default)
-  // None first; then, where the untangling left sharp-edge nodes off their edges, one pillow
-  // around the padding of the interface quads at them (FitOptions::released_pillow_rings), and
-  // the mesh untangled again. Where the staircase turns at a few rim nodes and the patch-wide
-  // pillow's thin hexes tangle (retries; bench/results/2026-12-21-local-pillows.txt).
+  // None first; then, where the untangling left sharp-edge nodes off their edges, a pillow
+  // (per patch, as kEachPatch's) around the padding of the interface quads at them
+  // (FitOptions::released_pillow_rings), its border's nodes back onto their edges, and the
+  // mesh untangled again. For the cases where the staircase turns at a few rim nodes and
+  // the patch-wide pillow's thin hexes tangle (retries; bench/results/2026-12-21-local-pillows.txt).
   kAtReleasedEdgeNodes,
 };
 
@@ -193,8 +195,8 @@ struct FitOptions {
   // only with many rim nodes let go with them, few without), the next ones pillow only the
   // quads at the edge nodes still let go (kAtReleasedEdgeNodes: where the patch-wide pillow's
   // thin hexes tangle at a rim but a turn of the staircase needs its ring quad; rings 1, 2 and
-  // 0, then the other settings at ring 1; made only when the attempts before them leave edge
-  // nodes off, AttemptJudge::Makes), the last ones let every edge node
+  // 0, then the other settings at ring 1; made only when the best attempt before them leaves
+  // edge nodes off or misses the bar, AttemptJudge::Makes), the last ones let every edge node
   // leave its edge, without pillows (validity before crisp edges). Thresholds in (0, 1];
   // empty: one attempt.
   static constexpr PatchPillows kPillows = PatchPillows::kEachPatch, kNoPillows = PatchPillows::kNone,

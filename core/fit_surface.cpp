@@ -295,8 +295,10 @@ void Fitter::SnapToFeatures(const std::vector<SheetFace>& faces, const std::vect
   }
   // A quad with three corners on one feature edge would be flat across it (its middle
   // corner's angle near 180 degrees): that middle corner goes back onto the quad's patch, so
-  // the feature runs along the quad's other corners there. (Not with PatchPillows: the pillow
-  // gives the middle corner two ring quads and a copy off the edge.)
+  // the feature runs along the quad's other corners there. (Not with PatchPillows::kEachPatch:
+  // the pillow gives the middle corner two ring quads and a copy off the edge. With
+  // kAtReleasedEdgeNodes the rule runs; where the local pillow reaches such a corner, its
+  // border loop puts it back onto the edge.)
   std::unordered_map<std::uint32_t, std::size_t> slot;
   for (std::size_t i = 0; i < nodes.size(); ++i) slot[nodes[i]] = i;
   const bool pillows = PillowsRun();

@@ -771,12 +771,21 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   EXPECT_GT(plain->fit.feature_nodes_released, 0u);
   EXPECT_TRUE(pillowed->fit.features_held);
   EXPECT_EQ(pillowed->fit.feature_nodes_released, 0u);
+  // Held before the local pillows' retries: those are passed over (AttemptJudge::Makes), and
+  // the patch-wide pillows' ring quads kept.
+  const auto& defaults = GenerateOptions().fit.retries;
+  const std::size_t first_local = static_cast<std::size_t>(
+      std::find_if(defaults.begin(), defaults.end(),
+                   [](const FitAttempt& a) { return a.patch_pillows == PatchPillows::kAtReleasedEdgeNodes; }) -
+      defaults.begin());
+  EXPECT_LE(pillowed->fit.attempts, 1 + first_local);
   EXPECT_LT(widest_gap(pillowed->mesh), widest_gap(plain->mesh));
   EXPECT_LE(widest_gap(pillowed->mesh), 1.5 * 1.34);
   ExpectTheIssuesBars(pillowed->mesh, m, c);
 }
 
-// A tilted cylinder (bench/tilted_cylinders.py --random 12 --seed 83, case 7) whose attempt
+// A tilted cylinder (bench/tilted_cylinders.py --random 12 --seed 71, its case 10; case 103 of
+// the README's 117 in bench/results/2026-12-21-local-pillows.txt) whose attempt
 // without pillows (PatchPillows::kNone, one attempt) keeps a rim node off its rim even after
 // RestoreFeatureNodes: a quad where the staircase turns. The same attempt with a pillow around
 // the padding of the quads at the nodes its untangling let go (kAtReleasedEdgeNodes) holds
