@@ -348,15 +348,18 @@ bool AttemptJudge::Better(const AttemptScore& r, const AttemptScore& b) const {
 bool AttemptJudge::Done(const AttemptScore& best, std::size_t next) const {
   // (An attempt that lets nodes go where poor hexes stay includes the attempt that holds
   // them: its first untangling is that one, so there is no holding attempt to make apart.)
-  return MeetsTheBar(best) && ((best.released == 0 && best.min_sj >= held_min_) || next >= options_.retries.size() ||
-                               options_.retries[next].feature_nodes == FeatureNodes::kFree);
+  return (HoldsTheEdges(best) && best.min_sj >= held_min_) ||
+         (MeetsTheBar(best) && (next >= options_.retries.size() || options_.retries[next].feature_nodes == FeatureNodes::kFree));
 }
 
 bool AttemptJudge::Makes(const AttemptScore& best, std::size_t i) {
   if (i >= options_.retries.size()) return false;
   if (options_.retries[i].patch_pillows != PatchPillows::kAtReleasedEdgeNodes) return true;
-  if (local_pillows_ < 0) local_pillows_ = !(MeetsTheBar(best) && best.released == 0);
-  return local_pillows_ == 1;
+  if (!local_pillows_decided_) {
+    local_pillows_decided_ = true;
+    local_pillows_ = !HoldsTheEdges(best);
+  }
+  return local_pillows_;
 }
 
 Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const PreparedSolids& solids,

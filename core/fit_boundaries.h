@@ -320,6 +320,8 @@ class AttemptJudge {
 
   // No inverted hex, and the minimum at or above options.retry_below.
   bool MeetsTheBar(const AttemptScore& a) const { return a.inverted == 0 && a.min_sj >= options_.retry_below; }
+  // Meets the bar with every edge node on its edge.
+  bool HoldsTheEdges(const AttemptScore& a) const { return MeetsTheBar(a) && a.released == 0; }
 
   // Whether attempt `r` beats `b`: fewer inverted hexes, then meeting the bar, then (both
   // meeting it) fewer edge nodes off their edges, then the higher minimum.
@@ -342,7 +344,8 @@ class AttemptJudge {
  private:
   const FitOptions& options_;
   double held_min_;
-  int local_pillows_ = -1;  // whether the kAtReleasedEdgeNodes attempts are made; -1: not decided
+  bool local_pillows_decided_ = false;  // at the first kAtReleasedEdgeNodes retry
+  bool local_pillows_ = false;          // whether those attempts are made
 };
 
 // Fits `mesh` (as BuildMesh made it from `model`) to the model's solids. `solids` are the
