@@ -25,6 +25,7 @@ add_library(hexmesh_core
   thin_parts.cpp
   transition_templates.cpp
   triangulate_polygon.cpp
+  untangle_energy.cpp
   validate_model.cpp
 )
 add_library(hexmesh::core ALIAS hexmesh_core)

@@ -49,6 +49,7 @@ Result<FitFigures> Fitter::Run() {
       for (const SheetFace& sf : faces) keys.push_back(FaceNodes(mesh_.hexes, sf.in_hex, sf.in_face));
     if (options_.padding == PaddingLayers::kBothSides) PadMaterials(inc, faces);
     if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
+    if (ctx_.cancelled()) return Cancelled("cancelled while fitting boundaries");
     // The pillows go on the untangled padding (on tangled hexes their copies' offsets are
     // no good), and the mesh is untangled again.
     if (pillows) {

@@ -286,6 +286,8 @@ struct FitFigures {
   // second fit after ImproveQuality left hexes inverted).
   bool extruded_untangled = false;
   std::vector<MaterialVolumeError> volumes;  // one per material with hexes, sorted by material
+  // Wall time of the fit; with GenerateMesh's attempts, the sum of the attempts taken, each
+  // timed on its own (those run ahead overlap others: the sum may exceed the "fit" stage's).
   double seconds = 0.0;
 };
 

@@ -2,6 +2,7 @@
 // fitted hexes, the release of sharp-edge nodes where holding them leaves hexes poor, and their
 // return onto their edges.
 #include "core/fitter.h"
+#include "core/untangle_energy.h"
 
 namespace hexmesh::fit_detail {
 
@@ -14,7 +15,7 @@ void Fitter::Untangle3D(const std::vector<int>& general) {
     const auto on = on_patches_.find(v);
     return on != on_patches_.end() && on->second.size() >= 2 && projected_.count(v) && released_.insert(v).second;
   };
-  for (int stage = 0; stage < kReleaseStages; ++stage) {
+  for (int stage = 0; stage < kReleaseStages && !ctx_.cancelled(); ++stage) {
     std::vector<std::uint32_t> poor;
     for (std::uint32_t h = 0; h < mesh_.hex_count(); ++h)
       if (Touched(h) && HexSJ(h) < options_.retry_below) poor.push_back(h);
@@ -73,29 +74,9 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
   std::vector<char> slides(model_.bodies.size(), 0);
   for (int b : sliding) slides[b] = 1;
   // Untangling energy of the hexes at v: the squared shortfall of every corner's scaled
-  // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it).
-  auto energy_at = [&](std::uint32_t v) {
-    double e = 0.0;
-    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) {
-      const std::uint32_t* hv = &mesh_.hexes[8 * *it];
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d o = Pos(mesh_.xyz, hv[c]);
-        // Edges shorter than a tenth of the corner's mean edge count as that long, so
-        // a collapsed edge (two nodes on one point) still has a gradient that parts them.
-        Eigen::Vector3d ed[3];
-        double len[3], mean = 0.0;
-        for (int k = 0; k < 3; ++k) {
-          ed[k] = Pos(mesh_.xyz, hv[hex::kCornerFrame[c][k]]) - o;
-          len[k] = ed[k].norm();
-          mean += len[k] / 3;
-        }
-        for (int k = 0; k < 3; ++k) ed[k] /= std::max({len[k], 0.1 * mean, 1e-300});
-        const double shortfall = kUntangleBelow - ed[0].dot(ed[1].cross(ed[2]));
-        if (shortfall > 0) e += shortfall * shortfall;
-      }
-    }
-    return e;
-  };
+  // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it), kept between the
+  // evaluations of one node's move (NodeEnergy; to the bit what a full evaluation gives).
+  NodeEnergy energy_at(mesh_.xyz, mesh_.hexes, kUntangleBelow);
   enum class Freedom { kFixed, kFree, kOnSurface };
   std::unordered_map<std::uint32_t, Freedom> freedom;
   auto classify = [&](std::uint32_t v) {
@@ -123,6 +104,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
     // A sweep visits the nodes that moved in the last one and their neighbours.
     std::vector<char> active(work.size(), 1), next(work.size(), 0);
     for (int sweep = 0; sweep < 20; ++sweep) {
+      if (ctx_.cancelled()) return;  // Run returns kCancelled (an attempt run ahead, stopped)
       bool gained = false;
       double energy = 0.0, drop = 0.0;  // over the sweep's nodes: before their move, and its fall
       std::fill(next.begin(), next.end(), 0);
@@ -132,7 +114,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
         auto fr = freedom.find(v);
         if (fr == freedom.end()) fr = freedom.emplace(v, classify(v)).first;
         if (fr->second == Freedom::kFixed) continue;
-        const double e0 = energy_at(v);
+        const double e0 = energy_at.Start(v, inc.begin(v), inc.end(v));
         if (e0 == 0.0) continue;  // every corner of its hexes reaches kUntangleBelow
         energy += e0;
         const double worst0 = WorstAt(inc, v);
@@ -155,9 +137,9 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
         const double dh = 1e-4 * size;
         for (int a = 0; a < 3; ++a) {
           mesh_.xyz[3 * v + a] = start[a] + dh;
-          const double ep = energy_at(v);
+          const double ep = energy_at.Moved();
           mesh_.xyz[3 * v + a] = start[a] - dh;
-          const double em = energy_at(v);
+          const double em = energy_at.Moved();
           mesh_.xyz[3 * v + a] = start[a];
           g[a] = (ep - em) / (2 * dh);
         }
@@ -172,7 +154,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
           double t = 0.3 * size / g.norm();
           for (int k = 0; k < 10; ++k, t *= 0.5) {
             const Eigen::Vector3d q = place(start - t * g);
-            const double e1 = energy_at(v);
+            const double e1 = energy_at.Moved();
             if (e1 < e0 - 1e-12 && WorstAt(inc, v) >= worst0) {
               best_p = q;
               drop += e0 - e1;

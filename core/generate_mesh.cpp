@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "core/exact_volumes.h"
+#include "core/in_order_attempts.h"
 #include "core/pipeline.h"
 
 namespace hexmesh {
@@ -29,6 +30,13 @@ struct FittedAndImproved {
   RestoreFigures restore;      // all 0 when the fit released no node
   std::uint64_t inverted = 0;  // hexes with scaled Jacobian <= 0 at the end (counted only to
                                // judge the 3D method's attempts)
+  double fit_wall = 0.0, improve_wall = 0.0;  // seconds of its fit and of the rest (StageClock)
+};
+
+// One of the 3D method's attempts judged by the improved mesh: its mesh and figures.
+struct JudgedAttempt {
+  HexMesh mesh;
+  FittedAndImproved out;
 };
 
 class StageClock {
@@ -38,8 +46,22 @@ class StageClock {
   // and fit, accumulates in its first entry, so every stage appears once, in order).
   void Lap(const char* stage) {
     const auto now = std::chrono::steady_clock::now();
-    const double seconds = std::chrono::duration<double>(now - last_).count();
+    Add(stage, std::chrono::duration<double>(now - last_).count());
     last_ = now;
+  }
+  // The time since the last lap, `share` of it to `first` and the rest to `second` (an
+  // attempt's fit and improvement, by the ratio of their own durations: attempts run ahead
+  // overlap, so only their sum is the wall time).
+  void LapSplit(const char* first, const char* second, double share) {
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(now - last_).count();
+    Add(first, share * seconds);
+    Add(second, seconds - share * seconds);
+    last_ = now;
+  }
+
+ private:
+  void Add(const char* stage, double seconds) {
     for (auto& [name, s] : out_)
       if (name == stage) {
         s += seconds;
@@ -47,8 +69,6 @@ class StageClock {
       }
     out_.emplace_back(stage, seconds);
   }
-
- private:
   std::vector<std::pair<std::string, double>>& out_;
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
@@ -89,6 +109,9 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   StageClock clock(seconds);
   // The fit's options, retries too, before any work (GenerateMesh may run the retries itself).
   if (Status valid = ValidateFitOptions(options.fit); !valid) return valid.error();
+  if (options.attempt_threads < 1 || options.attempt_threads > kMaxAttemptThreads)
+    return InvalidArgument("attempt threads must be 1 to " + std::to_string(kMaxAttemptThreads) + ", not " +
+                           std::to_string(options.attempt_threads));
   auto recognized = RecognizeShapes(model, options.recognize, ctx);
   if (!recognized) return recognized.error();
   Recognition recognition = std::move(recognized.value());
@@ -127,19 +150,22 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   const bool judge_improved = options.fit_attempt_choice == FitAttemptChoice::kByImprovedMesh &&
                               options.fit.untangling == Untangling::kPoorHexes && !options.fit.retries.empty() &&
                               UsesGeneralMethod(recognition.solids);
-  // One fit of `m` with `fit`, the improvement stage and the released nodes put back.
-  auto fit_and_improve = [&](HexMesh& m, const FitOptions& fit) -> Result<FittedAndImproved> {
+  // One fit of `m` with `fit`, the improvement stage and the released nodes put back, with
+  // `ctx` (the caller's, or that of an attempt run ahead). Thread-safe: it reads the shared
+  // model, recognition and options and writes only `m` and its result.
+  auto fit_and_improve = [&](HexMesh& m, const FitOptions& fit, const RunContext& ctx) -> Result<FittedAndImproved> {
+    const auto start = std::chrono::steady_clock::now();
     auto fitted = FitBoundaries(m, model, recognition.solids, fit, ctx);
     if (!fitted) return fitted.error();
     FittedAndImproved out;
     out.fit = std::move(fitted.value());
-    if (out.fit.solids > 0) {
-      clock.Lap("fit");
+    const auto fitted_at = std::chrono::steady_clock::now();
+    out.fit_wall = std::chrono::duration<double>(fitted_at - start).count();
+    if (out.fit.solids > 0)
       ctx.note(LogLevel::kInfo, "fit: " + std::to_string(out.fit.solids) + " solids, " +
                                     std::to_string(out.fit.interface_nodes) + " interface nodes projected, " +
                                     std::to_string(out.fit.padding_hexes) + " padding hexes, min scaled Jacobian " +
                                     Fixed(out.fit.min_sj_after_fit));
-    }
     SurfaceSlides slides = surface_slides(out.fit);
     auto improved = ImproveQuality(m, options.improve, ctx, &slides);
     if (!improved) return improved.error();
@@ -173,41 +199,87 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       const std::vector<double> sj = ScaledJacobians(m);
       out.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
     }
-    clock.Lap("improve");
+    out.improve_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - fitted_at).count();
     return out;
   };
-  std::optional<HexMesh> input;  // the built mesh, for the attempts after the first
-  if (judge_improved) input = mesh.value();
-  FitOptions first_fit = options.fit;
-  if (judge_improved) first_fit.retries.clear();
-  auto first = fit_and_improve(mesh.value(), first_fit);
-  if (!first) return first.error();
-  FittedAndImproved kept = std::move(first.value());
-  if (judge_improved) {
+  // The stages' times up to now: a fit and improvement just taken (without fitted solids, all
+  // of it is the improvement stage's, as in an axis-aligned run).
+  auto lap_attempt = [&](const FittedAndImproved& a) {
+    const double total = a.fit_wall + a.improve_wall;
+    if (a.fit.solids == 0) clock.Lap("improve");
+    else clock.LapSplit("fit", "improve", total > 0 ? a.fit_wall / total : 1.0);
+  };
+  FittedAndImproved kept;
+  if (!judge_improved) {
+    auto first = fit_and_improve(mesh.value(), options.fit, ctx);
+    if (!first) return first.error();
+    kept = std::move(first.value());
+    lap_attempt(kept);
+  } else {
     // FitBoundaries' order, on the improved meshes (FitAttemptChoice). Past the bar, an
     // attempt that holds every edge node but stays below the improvement target is not the
-    // end yet: a later one may hold them higher.
+    // end yet: a later one may hold them higher. Attempt -1 is the first (the options without
+    // their retries), i >= 0 retries[i]; each starts from a copy of the built mesh. While
+    // one runs, the one the judge would take next if it changed nothing runs ahead
+    // (options.attempt_threads), so the attempts taken are those of taking them in turn.
     auto score = [](const FittedAndImproved& a) {
       return AttemptScore{a.inverted, a.improve.min_sj_after, a.fit.feature_nodes_released};
     };
+    const HexMesh input = std::move(mesh.value());  // read by the attempts run ahead
+    FitOptions first_fit = options.fit;
+    first_fit.retries.clear();
+    InOrderAttempts<JudgedAttempt> runner(
+        options.attempt_threads,
+        [&](long i, const RunContext& c) -> Result<JudgedAttempt> {
+          JudgedAttempt a{input, {}};
+          auto r = fit_and_improve(a.mesh, i < 0 ? first_fit : WithAttempt(options.fit, options.fit.retries[i]), c);
+          if (!r) return r.error();
+          a.out = std::move(r.value());
+          return a;
+        },
+        ctx);
     AttemptJudge judge(options.fit, options.improve.target_min_sj);
+    const long retries = static_cast<long>(options.fit.retries.size());
+    // The retry the judge would make after `i` if the kept attempt stayed `best` (a copy of
+    // the judge decides, so the real one still decides each retry once, in order); -1: none.
+    auto likely_after = [&](long i, const FittedAndImproved* best) -> long {
+      if (best == nullptr) return retries > 0 ? 0 : -1;
+      AttemptJudge probe = judge;
+      for (long k = i + 1; k < retries; ++k) {
+        if (probe.Done(score(*best), static_cast<std::size_t>(k))) return -1;
+        if (probe.Makes(score(*best), static_cast<std::size_t>(k))) return k;
+      }
+      return -1;
+    };
+    // The attempt taken runs on this thread unless it was run ahead (its messages and progress
+    // reach ctx as they come); the one likely next is started ahead before it.
+    if (const long next = likely_after(-1, nullptr); next >= 0) runner.RunAhead(next);
+    auto first = runner.Take(-1);
+    if (!first) return first.error();
+    lap_attempt(first->out);
+    mesh.value() = std::move(first->mesh);
+    kept = std::move(first->out);
     std::uint64_t attempts = 1;
     double fit_seconds = kept.fit.seconds;
-    for (std::size_t i = 0; i < options.fit.retries.size() && !judge.Done(score(kept), i); ++i) {
-      if (!judge.Makes(score(kept), i)) continue;
+    for (long i = 0; i < retries; ++i) {
+      if (judge.Done(score(kept), static_cast<std::size_t>(i))) break;
+      if (!judge.Makes(score(kept), static_cast<std::size_t>(i))) continue;
       ctx.note(LogLevel::kInfo, "fit: attempt " + std::to_string(attempts + 1) + " (the kept one left " +
                                     std::to_string(kept.fit.feature_nodes_released) + " edge nodes off, min " +
                                     Fixed(kept.improve.min_sj_after) + ")");
-      HexMesh trial = *input;
-      auto r = fit_and_improve(trial, WithAttempt(options.fit, options.fit.retries[i]));
+      runner.StopBefore(i);
+      if (const long next = likely_after(i, &kept); next >= 0) runner.RunAhead(next);
+      auto r = runner.Take(i);
       if (!r) return r.error();
+      lap_attempt(r->out);
       ++attempts;
-      fit_seconds += r->fit.seconds;
-      if (judge.Better(score(*r), score(kept))) {
-        kept = std::move(r.value());
-        mesh.value() = std::move(trial);
+      fit_seconds += r->out.fit.seconds;
+      if (judge.Better(score(r->out), score(kept))) {
+        kept = std::move(r->out);
+        mesh.value() = std::move(r->mesh);
       }
     }
+    runner.StopAll();
     kept.fit.attempts = attempts;
     kept.fit.seconds = fit_seconds;
   }
@@ -223,8 +295,9 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     clock.Lap("build");
     FitOptions again = options.fit;
     again.extruded_untangling = ExtrudedUntangling::kOn;
-    auto refitted = fit_and_improve(*built, again);
+    auto refitted = fit_and_improve(*built, again, ctx);
     if (!refitted) return refitted.error();
+    lap_attempt(refitted.value());
     const std::uint64_t attempts = kept.fit.attempts + refitted->fit.attempts;  // both fits count
     const double fit_seconds = kept.fit.seconds + refitted->fit.seconds;
     if (refitted->improve.min_sj_after > kept.improve.min_sj_after) {

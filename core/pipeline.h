@@ -213,6 +213,8 @@ enum class FitAttemptChoice {
   kByImprovedMesh,
 };
 
+inline constexpr int kMaxAttemptThreads = 8;
+
 struct GenerateOptions {
   RecognizeOptions recognize;
   RefineOptions refine;
@@ -227,6 +229,14 @@ struct GenerateOptions {
   double extruded_refit_below = 0.3;
   RestoreFeatures restore_features = RestoreFeatures::kAfterImprove;
   FitAttemptChoice fit_attempt_choice = FitAttemptChoice::kByImprovedMesh;
+  // With kByImprovedMesh, how many of the 3D method's attempts run at once: while the one
+  // taken next runs, the one the judge would take after it (if that one changed nothing) runs
+  // ahead on another thread, and is stopped when it is not taken. The attempts taken, the
+  // mesh and the messages are those of taking them one by one (each attempt depends only on
+  // the built mesh and its options); the wall time of a run with retries falls by up to the
+  // share of the attempts run ahead. Memory: one more copy of the mesh and its fit per thread.
+  // [1, kMaxAttemptThreads], default 2 (the service machine's cores); 1: one by one.
+  int attempt_threads = 2;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures

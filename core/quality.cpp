@@ -22,18 +22,45 @@ std::array<Eigen::Vector3d, 8> Corners(const HexMesh& mesh, std::size_t h) {
   return p;
 }
 
+// The hex edge (kEdgeCorners) from corner c to its frame neighbour kCornerFrame[c][k], and
+// whether it runs from c (else it is seen from its other end).
+struct FrameEdge {
+  int edge = 0;
+  bool from_corner = true;
+};
+constexpr std::array<std::array<FrameEdge, 3>, 8> MakeFrameEdges() {
+  std::array<std::array<FrameEdge, 3>, 8> t{};
+  for (int c = 0; c < 8; ++c)
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < hex::kEdges; ++i) {
+        const auto& e = hex::kEdgeCorners[i];
+        if (e[0] == c && e[1] == hex::kCornerFrame[c][k]) t[c][k] = {i, true};
+        if (e[1] == c && e[0] == hex::kCornerFrame[c][k]) t[c][k] = {i, false};
+      }
+  return t;
+}
+constexpr std::array<std::array<FrameEdge, 3>, 8> kFrameEdges = MakeFrameEdges();
+
 }  // namespace
 
 double ScaledJacobian(const std::array<Eigen::Vector3d, 8>& p) {
+  // The 12 edges' unit vectors once: each corner's three frame edges are hex edges, and an
+  // edge seen from its other end is exactly the negation (b - a is -(a - b) to the bit, and
+  // so are its length and its quotient), so this is the per-corner computation at half the
+  // square roots and divisions.
+  Eigen::Vector3d unit[hex::kEdges];
+  for (int i = 0; i < hex::kEdges; ++i) {
+    unit[i] = p[hex::kEdgeCorners[i][1]] - p[hex::kEdgeCorners[i][0]];
+    const double len = unit[i].norm();
+    if (len == 0) return 0.0;  // a collapsed edge: degenerate element
+    unit[i] /= len;
+  }
   double worst = 1.0;
   for (int c = 0; c < 8; ++c) {
-    const auto& f = hex::kCornerFrame[c];
     Eigen::Vector3d e[3];
     for (int k = 0; k < 3; ++k) {
-      e[k] = p[f[k]] - p[c];
-      const double len = e[k].norm();
-      if (len == 0) return 0.0;  // a collapsed edge: degenerate element
-      e[k] /= len;
+      const FrameEdge& f = kFrameEdges[c][k];
+      e[k] = f.from_corner ? unit[f.edge] : Eigen::Vector3d(-unit[f.edge]);
     }
     worst = std::min(worst, e[0].dot(e[1].cross(e[2])));
   }

@@ -134,6 +134,7 @@ class GenerateCall final : public grpc::ServerWriteReactor<v1::GenerateResponse>
     if (!model) return Close(convert::ToGrpcStatus(model.error()));
     GenerateOptions options;
     options.max_elements_cap = service_->config().max_elements;
+    options.attempt_threads = service_->config().attempt_threads;
     auto improve = convert::ImproveOptionsFromProto(*request_, options.improve);
     if (!improve) return Close(convert::ToGrpcStatus(improve.error()));
     options.improve = *improve;

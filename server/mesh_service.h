@@ -31,6 +31,7 @@ class CallBase;
 
 struct ServiceConfig {
   std::uint64_t max_elements = 0;  // GenerateOptions.max_elements_cap; 0 = only the request's budget
+  int attempt_threads = 1;         // GenerateOptions.attempt_threads
   std::string auth_token;          // "" = none; else calls need "authorization: Bearer <token>"
 };
 

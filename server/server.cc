@@ -20,6 +20,7 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include "core/pipeline.h"
 #include "server/logging.h"
 #include "server/mesh_service.h"
 #include "server/metrics.h"
@@ -74,6 +75,10 @@ int ParseServerOptions(int argc, char** argv, ServerOptions* options) {
                  "Calls waiting for a worker; past workers + queue a call gets RESOURCE_EXHAUSTED at once "
                  "(default: --max-concurrent)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--attempt-threads", options->attempt_threads,
+                 "Fit attempts of the 3D method one call runs at once, the next one ahead of the one "
+                 "taken (default: the cores over --max-concurrent, at least 1)")
+      ->check(CLI::Range(0, kMaxAttemptThreads));
   app.add_option("--max-elements", options->max_elements,
                  "Largest mesh (hexes) the server makes, whatever the request's own budget (default: no cap)");
   app.add_option("--max-request-bytes", options->max_request_bytes,
@@ -187,6 +192,8 @@ int RunServer(const ServerOptions& options) {
   WorkerPool pool(workers, queued);
   ServiceConfig config;
   config.max_elements = options.max_elements;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  config.attempt_threads = options.attempt_threads > 0 ? options.attempt_threads : std::max(1, cores / workers);
   config.auth_token = options.security.token;
   MeshServiceImpl service(config, &pool, &metrics);
 
@@ -245,8 +252,8 @@ int RunServer(const ServerOptions& options) {
     std::printf("health on %s\n", health_bound.c_str());
   }
   Log(Level::kInfo, "listening",
-      {{"address", bound}, {"workers", workers}, {"queue", queued}, {"max_elements", options.max_elements},
-       {"max_request_bytes", options.max_request_bytes},
+      {{"address", bound}, {"workers", workers}, {"queue", queued}, {"attempt_threads", config.attempt_threads},
+       {"max_elements", options.max_elements}, {"max_request_bytes", options.max_request_bytes},
        {"tls", options.security.cert_pem.empty() ? "off" : options.security.client_ca_pem.empty() ? "on" : "mutual"},
        {"token", options.security.token.empty() ? "off" : "on"},
        {"max_connection_age_seconds", options.max_connection_age_seconds}});

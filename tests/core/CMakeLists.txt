@@ -4,6 +4,7 @@ add_executable(hexmesh_core_tests
   curvature_sizing_test.cpp
   exact_volumes_test.cpp
   fit_boundaries_test.cpp
+  in_order_attempts_test.cpp
   improve_quality_test.cpp
   mesh_checks.cpp
   pipeline_test.cpp
@@ -15,6 +16,7 @@ add_executable(hexmesh_core_tests
   tessellate_test.cpp
   thin_parts_test.cpp
   transition_templates_test.cpp
+  untangle_energy_test.cpp
   validate_model_test.cpp
 )
 target_link_libraries(hexmesh_core_tests PRIVATE hexmesh::core GTest::gtest GTest::gtest_main)

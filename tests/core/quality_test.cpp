@@ -1,6 +1,9 @@
 // Quality kernels on ideal and distorted elements, table-driven with explicit tolerances.
 #include "core/quality.h"
 
+#include <random>
+
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 namespace hexmesh {
@@ -44,6 +47,38 @@ TEST(Quality, KernelsOnIdealAndDistortedElements) {
     EXPECT_NEAR(GeometricIrregularity(c.hex), c.g, 1e-12) << c.name;
     EXPECT_EQ(IsAxisAlignedBox(c.hex), c.box) << c.name;
   }
+}
+
+// Verdict's hex scaled Jacobian written plainly, corner by corner: the worst corner's
+// determinant of its three normalized frame edges; 0 when an edge has collapsed.
+double ScaledJacobianCornerByCorner(const std::array<Eigen::Vector3d, 8>& p) {
+  constexpr int frame[8][3] = {{1, 3, 4}, {2, 0, 5}, {3, 1, 6}, {0, 2, 7}, {7, 5, 0}, {4, 6, 1}, {5, 7, 2}, {6, 4, 3}};
+  double worst = 1.0;
+  for (int c = 0; c < 8; ++c) {
+    Eigen::Vector3d e[3];
+    for (int k = 0; k < 3; ++k) {
+      e[k] = p[frame[c][k]] - p[c];
+      if (e[k].norm() == 0) return 0.0;
+      e[k] /= e[k].norm();
+    }
+    worst = std::min(worst, e[0].dot(e[1].cross(e[2])));
+  }
+  return worst;
+}
+
+TEST(Quality, ScaledJacobianIsTheCornerByCornerFormulaToTheBit) {
+  // ScaledJacobian normalizes each of the 12 edges once for the two corners that share it.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.45, 0.45);
+  for (int trial = 0; trial < 1000; ++trial) {
+    auto hex = Box(1, 2, 0.5);
+    for (auto& p : hex)
+      for (int a = 0; a < 3; ++a) p[a] += (trial % 2 ? 3 : 1) * jitter(rng);  // odd trials: tangled
+    EXPECT_EQ(ScaledJacobian(hex), ScaledJacobianCornerByCorner(hex)) << "trial " << trial;
+  }
+  auto collapsed = Box(1, 1, 1);
+  collapsed[6] = collapsed[7];
+  EXPECT_EQ(ScaledJacobian(collapsed), 0.0);
 }
 
 TEST(Quality, TrilinearVolumeIsExactForANonPlanarHex) {

@@ -1,0 +1,145 @@
+// Attempts taken in order, run ahead on other threads: the caller decides from each result
+// which attempt it takes next (GenerateMesh's fit attempts, AttemptJudge), and while it waits
+// for one, the one it will most likely take after it is already running. The results taken,
+// the order they are taken in and the messages they log are those of running the attempts one
+// by one; an attempt started ahead that is not taken is stopped (its cancel flag) and dropped.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "core/result.h"
+#include "core/run_context.h"
+
+namespace hexmesh {
+
+// How many attempts of the 3D method's fit run at once (GenerateOptions::attempt_threads).
+// T: an attempt's result. Each attempt must depend only on its index (the attempts share
+// nothing they write), so running it ahead gives what running it in turn would.
+template <class T>
+class InOrderAttempts {
+ public:
+  // run(index, ctx): attempt `index` with the context to poll and log to. threads >= 1; with
+  // 1, each attempt runs on the caller's thread when taken, with the caller's context.
+  using Run = std::function<Result<T>(long index, const RunContext& ctx)>;
+  InOrderAttempts(int threads, Run run, const RunContext& ctx) : threads_(threads), run_(std::move(run)), ctx_(ctx) {}
+  InOrderAttempts(const InOrderAttempts&) = delete;
+  InOrderAttempts& operator=(const InOrderAttempts&) = delete;
+  ~InOrderAttempts() { StopAll(); }
+
+  // Starts attempt `index` ahead on a thread of its own, if a thread is free and it is not
+  // running yet (a no-op with 1 thread).
+  void RunAhead(long index) {
+    if (threads_ <= 1 || Find(index) != nullptr || static_cast<int>(ahead_.size()) >= threads_) return;
+    auto a = std::make_unique<Ahead>();
+    a->index = index;
+    Ahead* p = a.get();
+    p->ctx.cancel = &p->stop;
+    // Buffered until the attempt is taken; from then on (the caller only waits for it) passed
+    // straight to the caller's context, after the buffered ones.
+    p->ctx.log = [this, p](LogLevel level, std::string_view message) {
+      std::lock_guard<std::mutex> lock(p->mutex);
+      if (p->live) ctx_.note(level, message);
+      else p->events.push_back({Event::Kind::kNote, level, std::string(message), {}, 0.0});
+    };
+    p->ctx.progress = [this, p](std::string_view stage, double fraction, std::string_view message) {
+      std::lock_guard<std::mutex> lock(p->mutex);
+      if (p->live) ctx_.report(stage, fraction, message);
+      else p->events.push_back({Event::Kind::kReport, LogLevel::kInfo, std::string(message), std::string(stage), fraction});
+    };
+    p->thread = std::thread([this, p] {
+      p->result = std::make_unique<Result<T>>(run_(p->index, p->ctx));
+      p->done.store(true, std::memory_order_release);
+    });
+    ahead_.push_back(std::move(a));
+  }
+
+  // Attempt `index`'s result: that of the run started ahead (its messages then reach the
+  // caller's context, in the order logged: those so far at once, the others as they come, from
+  // its thread while the caller waits), or of a run made now on the caller's thread. Attempts
+  // started ahead with a lower index are stopped and dropped. kCancelled when the caller's
+  // context is cancelled while waiting.
+  Result<T> Take(long index) {
+    StopBefore(index);
+    Ahead* a = Find(index);
+    if (a == nullptr) return run_(index, ctx_);  // not run ahead: here, now
+    {
+      std::lock_guard<std::mutex> lock(a->mutex);
+      for (const Event& e : a->events)
+        if (e.kind == Event::Kind::kNote) ctx_.note(e.level, e.message);
+        else ctx_.report(e.stage, e.fraction, e.message);
+      a->events.clear();
+      a->live = true;
+    }
+    while (!a->done.load(std::memory_order_acquire)) {
+      if (ctx_.cancelled()) {
+        StopAll();
+        return Cancelled("cancelled while fitting boundaries");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    a->thread.join();
+    Result<T> r = std::move(*a->result);
+    for (std::size_t i = 0; i < ahead_.size(); ++i)
+      if (ahead_[i].get() == a) ahead_.erase(ahead_.begin() + static_cast<std::ptrdiff_t>(i));
+    return r;
+  }
+
+  // Stops and drops the attempts started ahead with an index below `index` (passed over).
+  void StopBefore(long index) {
+    for (std::size_t i = 0; i < ahead_.size();)
+      if (ahead_[i]->index < index) {
+        Stop(*ahead_[i]);
+        ahead_.erase(ahead_.begin() + static_cast<std::ptrdiff_t>(i));
+      } else {
+        ++i;
+      }
+  }
+
+  // Stops and drops every attempt started ahead (returns once their threads have ended).
+  void StopAll() {
+    for (auto& a : ahead_) Stop(*a);
+    ahead_.clear();
+  }
+
+ private:
+  struct Event {
+    enum class Kind { kNote, kReport } kind = Kind::kNote;
+    LogLevel level = LogLevel::kInfo;
+    std::string message, stage;
+    double fraction = 0.0;
+  };
+  struct Ahead {
+    long index = 0;
+    std::atomic<bool> stop{false}, done{false};
+    RunContext ctx;
+    std::mutex mutex;           // guards events and live
+    std::vector<Event> events;  // its messages until it is taken
+    bool live = false;          // taken: its messages go straight to the caller's context
+    std::unique_ptr<Result<T>> result;
+    std::thread thread;
+  };
+  static void Stop(Ahead& a) {
+    a.stop.store(true, std::memory_order_relaxed);
+    if (a.thread.joinable()) a.thread.join();
+  }
+  Ahead* Find(long index) {
+    for (auto& a : ahead_)
+      if (a->index == index) return a.get();
+    return nullptr;
+  }
+
+  int threads_;
+  Run run_;
+  const RunContext& ctx_;
+  std::vector<std::unique_ptr<Ahead>> ahead_;
+};
+
+}  // namespace hexmesh
