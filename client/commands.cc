@@ -313,6 +313,8 @@ int CheckOutputs(const std::vector<std::string>& paths) {
 
 int RunMesh(const MeshCommand& command, const CommonOptions& common) {
   // 1. Everything about the command line and the outputs is checked before meshing.
+  if (!common.server.empty() && command.attempt_threads != 0)
+    return Fail(kExitUsage, "--attempt-threads applies to local runs: a server sets its own (hexmesh-server --attempt-threads)");
   std::vector<std::string> to_check;
   std::set<std::string> seen;
   for (const std::string& path : command.outputs) {
@@ -339,6 +341,7 @@ int RunMesh(const MeshCommand& command, const CommonOptions& common) {
   WarningsUnlessReported input_warnings(loaded->warnings, common);
 
   GenerateOptions options;
+  if (command.attempt_threads != 0) options.attempt_threads = command.attempt_threads;
   auto improve = convert::ImproveOptionsFromProto(loaded->request, options.improve);
   if (!improve) return FailWith(improve.error(), command.model_path);
   options.improve = *improve;

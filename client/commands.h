@@ -33,6 +33,7 @@ struct MeshCommand {
   bool binary = false;               // binary .msh
   std::string stats_json;            // "" = none
   std::string drm_path;              // "" = none: use MeshRequest.drm if set
+  int attempt_threads = 0;           // GenerateOptions::attempt_threads; 0 = not given (its default)
 };
 
 struct RecognizeCommand {

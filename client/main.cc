@@ -16,6 +16,7 @@
 
 #include "client/commands.h"
 #include "client/exit_codes.h"
+#include "core/pipeline.h"
 
 namespace {
 
@@ -91,6 +92,10 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   mesh_cmd->add_flag("--binary", mesh.binary, "Write .msh files in binary (default ASCII)");
   mesh_cmd->add_option("--stats-json", mesh.stats_json, "Write the quality report (QualityReport JSON) here");
+  mesh_cmd->add_option("--attempt-threads", mesh.attempt_threads,
+                       "With --local: fit attempts of the 3D method run at once, the next one ahead of the one "
+                       "taken (same mesh as one by one; default 2; a server sets its own)")
+      ->check(CLI::Range(1, hexmesh::kMaxAttemptThreads));
   mesh_cmd->add_option("--drm", mesh.drm_path,
                        "Mesh this edited divided model (from `hexmesh recognize`) instead of the recognized one");
   add_common(mesh_cmd);

@@ -234,7 +234,8 @@ struct GenerateOptions {
   // ahead on another thread, and is stopped when it is not taken. The attempts taken, the
   // mesh and the messages are those of taking them one by one (each attempt depends only on
   // the built mesh and its options); the wall time of a run with retries falls by up to the
-  // share of the attempts run ahead. Memory: one more copy of the mesh and its fit per thread.
+  // share of the attempts run ahead. Memory: one more copy of the mesh and its fit per thread
+  // (the README cylinder: 129 MB peak with 1, 314 MB with 2; bench/results/2026-12-21-fit3d-speed.txt).
   // [1, kMaxAttemptThreads], default 2 (the service machine's cores); 1: one by one.
   int attempt_threads = 2;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.

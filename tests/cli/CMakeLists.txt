@@ -12,7 +12,7 @@ foreach(case IN ITEMS
     bad_cylinder_radius bad_surface_index bad_surface_nan
     file_path_resolution bad_file_format bad_file_missing bad_file_empty bad_file_truncated_stl
     bad_file_dxf_no_entities bad_file_dxf_layer bad_file_garbage_obj
-    budget_tiny budget_ecore_small unwritable_dir quality_target bad_quality_target thin_interval
+    budget_tiny budget_ecore_small unwritable_dir quality_target bad_quality_target bad_attempt_threads thin_interval
     drm_roundtrip drm_bad_plane_count drm_bad_division_zero drm_bad_planes_out_of_order
     drm_bad_bounds_moved drm_bad_unknown_material)
   add_test(NAME cli.${case}

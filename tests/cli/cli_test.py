@@ -447,6 +447,23 @@ def case_bad_quality_target(c):
         c.check(c.listing() == before, f"files left behind: {sorted(set(c.listing()) - set(before))}")
 
 
+def case_bad_attempt_threads(c):
+    """--attempt-threads outside 1-8, or with --server (a server sets its own): exit 2 (usage)
+    naming the option, before any meshing, and no file written; 1 meshes."""
+    model = os.path.join(MODELS, "single_box.json")
+    runs = [(["--attempt-threads", "0"], r"--attempt-threads: Value 0 not in range 1 to 8"),
+            (["--attempt-threads", "9"], r"--attempt-threads: Value 9 not in range 1 to 8"),
+            (["--attempt-threads", "2", "--server", "127.0.0.1:1"], r"--attempt-threads applies to local runs")]
+    for extra, pattern in runs:
+        before = c.listing()
+        r = c.run(["mesh", model, "-o", c.path("out.msh"), *extra])
+        c.check(r.returncode == 2, f"{extra}: exit {r.returncode}, expected 2")
+        c.check(re.search(pattern, r.stderr) is not None, f"{extra}: stderr {r.stderr.strip()!r}")
+        c.check(c.listing() == before, f"{extra}: files left behind: {sorted(set(c.listing()) - set(before))}")
+    r = c.run(["mesh", model, "-o", c.path("one.msh"), "--attempt-threads", "1"])
+    c.check(r.returncode == 0 and os.path.exists(c.path("one.msh")), f"--attempt-threads 1: exit {r.returncode}")
+
+
 def case_unwritable_dir(c):
     model = os.path.join(MODELS, "single_box.json")
     for out in (c.path("missing/dir/out.msh"), c.path("missing/out.vtu")):
@@ -590,6 +607,7 @@ CASES = {
     "unwritable_dir": case_unwritable_dir,
     "quality_target": case_quality_target,
     "bad_quality_target": case_bad_quality_target,
+    "bad_attempt_threads": case_bad_attempt_threads,
     "thin_interval": case_thin_interval,
     "drm_roundtrip": case_drm_roundtrip,
     "file_path_resolution": case_file_path_resolution,
