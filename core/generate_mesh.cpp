@@ -253,7 +253,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     };
     // The attempt taken runs on this thread unless it was run ahead (its messages and progress
     // reach ctx as they come); the one likely next is started ahead before it.
-    if (const long next = likely_after(-1, nullptr); next >= 0) runner.RunAhead(next);
+    if (const long next = likely_after(-1, nullptr); next >= 0) runner.RunAhead(next, -1);
     auto first = runner.Take(-1);
     if (!first) return first.error();
     lap_attempt(first->out);
@@ -268,7 +268,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                     std::to_string(kept.fit.feature_nodes_released) + " edge nodes off, min " +
                                     Fixed(kept.improve.min_sj_after) + ")");
       runner.StopBefore(i);
-      if (const long next = likely_after(i, &kept); next >= 0) runner.RunAhead(next);
+      if (const long next = likely_after(i, &kept); next >= 0) runner.RunAhead(next, i);
       auto r = runner.Take(i);
       if (!r) return r.error();
       lap_attempt(r->out);

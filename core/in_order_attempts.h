@@ -7,9 +7,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -34,10 +36,12 @@ class InOrderAttempts {
   InOrderAttempts& operator=(const InOrderAttempts&) = delete;
   ~InOrderAttempts() { StopAll(); }
 
-  // Starts attempt `index` ahead on a thread of its own, if a thread is free and it is not
-  // running yet (a no-op with 1 thread).
-  void RunAhead(long index) {
-    if (threads_ <= 1 || Find(index) != nullptr || static_cast<int>(ahead_.size()) >= threads_) return;
+  // Starts attempt `index` ahead on a thread of its own, unless it is running already or no
+  // thread is free (a no-op with 1 thread). `taking`: the attempt the caller takes next; when
+  // it is not running ahead, the caller runs it itself, on one of the threads.
+  void RunAhead(long index, long taking) {
+    const int busy = static_cast<int>(ahead_.size()) + (Find(taking) == nullptr ? 1 : 0);
+    if (threads_ <= 1 || Find(index) != nullptr || busy >= threads_) return;
     auto a = std::make_unique<Ahead>();
     a->index = index;
     Ahead* p = a.get();
@@ -55,7 +59,11 @@ class InOrderAttempts {
       else p->events.push_back({Event::Kind::kReport, LogLevel::kInfo, std::string(message), std::string(stage), fraction});
     };
     p->thread = std::thread([this, p] {
-      p->result = std::make_unique<Result<T>>(run_(p->index, p->ctx));
+      try {
+        p->result = std::make_unique<Result<T>>(run_(p->index, p->ctx));
+      } catch (...) {
+        p->exception = std::current_exception();  // rethrown to the caller when taken
+      }
       p->done.store(true, std::memory_order_release);
     });
     ahead_.push_back(std::move(a));
@@ -81,15 +89,18 @@ class InOrderAttempts {
     while (!a->done.load(std::memory_order_acquire)) {
       if (ctx_.cancelled()) {
         StopAll();
-        return Cancelled("cancelled while fitting boundaries");
+        return Cancelled("cancelled while fitting boundaries (an attempt)");
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     a->thread.join();
-    Result<T> r = std::move(*a->result);
+    const std::exception_ptr exception = a->exception;
+    std::optional<Result<T>> r;
+    if (!exception) r.emplace(std::move(*a->result));
     for (std::size_t i = 0; i < ahead_.size(); ++i)
       if (ahead_[i].get() == a) ahead_.erase(ahead_.begin() + static_cast<std::ptrdiff_t>(i));
-    return r;
+    if (exception) std::rethrow_exception(exception);  // as if it had run on this thread
+    return std::move(*r);
   }
 
   // Stops and drops the attempts started ahead with an index below `index` (passed over).
@@ -124,6 +135,7 @@ class InOrderAttempts {
     std::vector<Event> events;  // its messages until it is taken
     bool live = false;          // taken: its messages go straight to the caller's context
     std::unique_ptr<Result<T>> result;
+    std::exception_ptr exception;  // what run_ threw instead, if it did
     std::thread thread;
   };
   static void Stop(Ahead& a) {

@@ -213,7 +213,8 @@ enum class FitAttemptChoice {
   kByImprovedMesh,
 };
 
-inline constexpr int kMaxAttemptThreads = 8;
+// GenerateMesh guesses one attempt ahead, so more threads than 2 would never be used.
+inline constexpr int kMaxAttemptThreads = 2;
 
 struct GenerateOptions {
   RecognizeOptions recognize;
@@ -236,7 +237,7 @@ struct GenerateOptions {
   // the built mesh and its options); the wall time of a run with retries falls by up to the
   // share of the attempts run ahead. Memory: one more copy of the mesh and its fit per thread
   // (the README cylinder: 129 MB peak with 1, 314 MB with 2; bench/results/2026-12-21-fit3d-speed.txt).
-  // [1, kMaxAttemptThreads], default 2 (the service machine's cores); 1: one by one.
+  // 1 or 2 (kMaxAttemptThreads), default 2 (the service machine's cores); 1: one by one.
   int attempt_threads = 2;
   // Called once the refinement is planned, with the exact hex count BuildMesh will make.
   std::function<void(const RefinementFigures& planned)> on_planned;

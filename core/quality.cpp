@@ -45,22 +45,32 @@ constexpr std::array<std::array<FrameEdge, 3>, 8> kFrameEdges = MakeFrameEdges()
 
 double ScaledJacobian(const std::array<Eigen::Vector3d, 8>& p) {
   // The 12 edges' unit vectors once: each corner's three frame edges are hex edges, and an
-  // edge seen from its other end is exactly the negation (b - a is -(a - b) to the bit, and
-  // so are its length and its quotient), so this is the per-corner computation at half the
-  // square roots and divisions.
+  // edge seen from its other end is the negation (a - b is -(b - a), its length the same, its
+  // quotient the negated one), so this is the per-corner computation at half the square roots
+  // and divisions. The one exception is the sign of a zero (x - x is +0 both ways): a zero
+  // component seen from the other end is computed as the per-corner formula does, so the
+  // result is the same to the bit, the sign of an exact 0 included.
   Eigen::Vector3d unit[hex::kEdges];
+  double length[hex::kEdges];
   for (int i = 0; i < hex::kEdges; ++i) {
     unit[i] = p[hex::kEdgeCorners[i][1]] - p[hex::kEdgeCorners[i][0]];
-    const double len = unit[i].norm();
-    if (len == 0) return 0.0;  // a collapsed edge: degenerate element
-    unit[i] /= len;
+    length[i] = unit[i].norm();
+    if (length[i] == 0) return 0.0;  // a collapsed edge: degenerate element
+    unit[i] /= length[i];
   }
   double worst = 1.0;
   for (int c = 0; c < 8; ++c) {
     Eigen::Vector3d e[3];
     for (int k = 0; k < 3; ++k) {
       const FrameEdge& f = kFrameEdges[c][k];
-      e[k] = f.from_corner ? unit[f.edge] : Eigen::Vector3d(-unit[f.edge]);
+      if (f.from_corner) {
+        e[k] = unit[f.edge];
+        continue;
+      }
+      e[k] = -unit[f.edge];
+      for (int a = 0; a < 3; ++a)
+        if (unit[f.edge][a] == 0)
+          e[k][a] = (p[hex::kEdgeCorners[f.edge][0]][a] - p[c][a]) / length[f.edge];
     }
     worst = std::min(worst, e[0].dot(e[1].cross(e[2])));
   }

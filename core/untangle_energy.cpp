@@ -84,8 +84,10 @@ double NodeEnergy::Moved() {
       for (int c = 0; c < 8; ++c)
         if (DependsOn(h.hv, c, v_)) h.terms[c] = UntangleCornerTerm(xyz_, h.hv, c, below_);
     } else {
-      // v's three edges, shared by its corner and (reversed: a - b is exactly -(b - a), and
-      // so is its length) by its neighbours'.
+      // v's three edges, shared by its corner and (reversed: a - b is -(b - a) and has the
+      // same length) by its neighbours'. A reversed zero component may carry the other sign
+      // of zero than a fresh difference would; it reaches only products and sums that are 0
+      // either way, below - (+-0) is the same shortfall, so every term is the same to the bit.
       Eigen::Vector3d ev[3], ed[3];
       double lv[3], len[3];
       for (int k = 0; k < 3; ++k) {

@@ -77,7 +77,7 @@ int ParseServerOptions(int argc, char** argv, ServerOptions* options) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--attempt-threads", options->attempt_threads,
                  "Fit attempts of the 3D method one call runs at once, the next one ahead of the one "
-                 "taken (default: the cores over --max-concurrent, at least 1)")
+                 "taken: 1 or 2 (default: the cores over --max-concurrent, 1 to 2)")
       ->check(CLI::Range(0, kMaxAttemptThreads));
   app.add_option("--max-elements", options->max_elements,
                  "Largest mesh (hexes) the server makes, whatever the request's own budget (default: no cap)");
@@ -193,7 +193,8 @@ int RunServer(const ServerOptions& options) {
   ServiceConfig config;
   config.max_elements = options.max_elements;
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  config.attempt_threads = options.attempt_threads > 0 ? options.attempt_threads : std::max(1, cores / workers);
+  config.attempt_threads =
+      options.attempt_threads > 0 ? options.attempt_threads : std::clamp(cores / workers, 1, kMaxAttemptThreads);
   config.auth_token = options.security.token;
   MeshServiceImpl service(config, &pool, &metrics);
 

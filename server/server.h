@@ -12,8 +12,8 @@ struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks a free one (printed)
   int max_concurrent = 0;                  // meshing workers; 0 = the number of cores
   int max_queued = -1;                     // jobs waiting for a worker; -1 = max_concurrent
-  // Fit attempts a call runs at once (GenerateOptions::attempt_threads); 0 = the cores over
-  // the workers (at least 1), so that busy workers do not crowd each other's cores.
+  // Fit attempts a call runs at once (GenerateOptions::attempt_threads, 1 or 2); 0 = the cores
+  // over the workers (1 to 2), so that busy workers do not crowd each other's cores.
   int attempt_threads = 0;
   std::uint64_t max_elements = 0;          // server-wide hex cap; 0 = the request's own budget
   std::uint64_t max_request_bytes = 64ull << 20;

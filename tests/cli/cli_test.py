@@ -448,11 +448,11 @@ def case_bad_quality_target(c):
 
 
 def case_bad_attempt_threads(c):
-    """--attempt-threads outside 1-8, or with --server (a server sets its own): exit 2 (usage)
+    """--attempt-threads outside 1-2, or with --server (a server sets its own): exit 2 (usage)
     naming the option, before any meshing, and no file written; 1 meshes."""
     model = os.path.join(MODELS, "single_box.json")
-    runs = [(["--attempt-threads", "0"], r"--attempt-threads: Value 0 not in range 1 to 8"),
-            (["--attempt-threads", "9"], r"--attempt-threads: Value 9 not in range 1 to 8"),
+    runs = [(["--attempt-threads", "0"], r"--attempt-threads: Value 0 not in range 1 to 2"),
+            (["--attempt-threads", "3"], r"--attempt-threads: Value 3 not in range 1 to 2"),
             (["--attempt-threads", "2", "--server", "127.0.0.1:1"], r"--attempt-threads applies to local runs")]
     for extra, pattern in runs:
         before = c.listing()

@@ -1261,43 +1261,53 @@ TEST(FitBoundaries, BadUntanglingThresholdsAreRejected) {
 
 // A small tilted cylinder's attempts run one by one and with the next one run ahead
 // (GenerateOptions::attempt_threads): the same attempts are taken, so the meshes agree to the
-// bit, and so do the figures and the messages (their timings aside), in their order. The
-// improvement target is out of reach, so every retry is made (and some are run ahead); the
-// improvement stage is off, which changes nothing in how the attempts are taken.
+// bit, and so do the figures and the messages (their timings aside), in their order. Twice:
+// with the improvement target out of reach, so every retry is made (each run ahead of its
+// turn; the improvement stage off, which changes nothing in how the attempts are taken), and
+// with the defaults, where the retry run ahead of the first attempt is stopped unused.
 TEST(FitBoundaries, AttemptsRunAheadGiveTheMeshOfAttemptsInTurn) {
   const Model m = SmallTiltedCylinder();
   struct Run {
     std::vector<std::string> notes;
     std::optional<Result<MeshResult>> out;
   };
-  auto run = [&](int threads) {
+  auto run = [&](GenerateOptions o, int threads) {
     Run r;
     RunContext ctx;
     const std::regex timing("[0-9.e+-]+ s\\b");
     ctx.log = [&r, &timing](LogLevel, std::string_view message) {
       r.notes.push_back(std::regex_replace(std::string(message), timing, "T s"));
     };
-    GenerateOptions o;
     o.attempt_threads = threads;
-    o.improve.mode = ImproveMode::kOff;  // (cheap: the attempts are the point here)
-    o.improve.target_min_sj = 0.95;
-    o.fit.retries.resize(4);
     r.out = GenerateMesh(m, o, ctx);
     return r;
   };
-  const Run in_turn = run(1), ahead = run(2);
-  ASSERT_TRUE(in_turn.out->ok()) << in_turn.out->error().message;
-  ASSERT_TRUE(ahead.out->ok()) << ahead.out->error().message;
-  const MeshResult& a = in_turn.out->value();
-  const MeshResult& b = ahead.out->value();
-  EXPECT_EQ(a.fit.attempts, 5u);
-  EXPECT_EQ(a.fit.attempts, b.fit.attempts);
-  EXPECT_EQ(a.mesh.xyz, b.mesh.xyz);
-  EXPECT_EQ(a.mesh.hexes, b.mesh.hexes);
-  EXPECT_EQ(a.mesh.hex_material, b.mesh.hex_material);
-  EXPECT_EQ(a.improve.min_sj_after, b.improve.min_sj_after);
-  EXPECT_EQ(a.fit.feature_nodes_released, b.fit.feature_nodes_released);
-  EXPECT_EQ(in_turn.notes, ahead.notes);
+  GenerateOptions every_retry;
+  every_retry.improve.mode = ImproveMode::kOff;
+  every_retry.improve.target_min_sj = 0.95;
+  every_retry.fit.retries.resize(4);
+  struct Row {
+    const char* name;
+    GenerateOptions options;
+    std::uint64_t attempts;  // 0: not pinned
+  };
+  for (const Row& row : {Row{"every retry", every_retry, 5}, Row{"defaults", GenerateOptions{}, 0}}) {
+    const Run in_turn = run(row.options, 1), ahead = run(row.options, 2);
+    ASSERT_TRUE(in_turn.out->ok()) << in_turn.out->error().message;
+    ASSERT_TRUE(ahead.out->ok()) << ahead.out->error().message;
+    const MeshResult& a = in_turn.out->value();
+    const MeshResult& b = ahead.out->value();
+    if (row.attempts != 0) {
+      EXPECT_EQ(a.fit.attempts, row.attempts) << row.name;
+    }
+    EXPECT_EQ(a.fit.attempts, b.fit.attempts) << row.name;
+    EXPECT_EQ(a.mesh.xyz, b.mesh.xyz) << row.name;
+    EXPECT_EQ(a.mesh.hexes, b.mesh.hexes) << row.name;
+    EXPECT_EQ(a.mesh.hex_material, b.mesh.hex_material) << row.name;
+    EXPECT_EQ(a.improve.min_sj_after, b.improve.min_sj_after) << row.name;
+    EXPECT_EQ(a.fit.feature_nodes_released, b.fit.feature_nodes_released) << row.name;
+    EXPECT_EQ(in_turn.notes, ahead.notes) << row.name;
+  }
 }
 
 TEST(FitBoundaries, BadAttemptThreadsAreRejected) {

@@ -4,6 +4,7 @@
 
 #include <mutex>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -69,7 +70,7 @@ TEST(InOrderAttempts, AttemptsRunAheadGiveTheResultsAndMessagesOfRunningThemInTu
     {
       InOrderAttempts<long> runner(threads, std::ref(fake), caller.ctx);
       for (const Step& s : steps) {
-        for (long a : s.ahead) runner.RunAhead(a);
+        for (long a : s.ahead) runner.RunAhead(a, s.take);
         auto r = runner.Take(s.take);
         ASSERT_TRUE(r.ok()) << r.error().message;
         taken.push_back(*r);
@@ -97,13 +98,13 @@ TEST(InOrderAttempts, AnAttemptNotTakenIsStopped) {
   fake.endless = {1, 7};
   Recorder caller;
   {
-    InOrderAttempts<long> runner(2, std::ref(fake), caller.ctx);
-    runner.RunAhead(0);
-    runner.RunAhead(1);
+    InOrderAttempts<long> runner(3, std::ref(fake), caller.ctx);
+    runner.RunAhead(0, 2);
+    runner.RunAhead(1, 2);
     auto r = runner.Take(2);  // 0 and 1 are passed over: stopped (1 would never end)
     ASSERT_TRUE(r.ok());
     EXPECT_EQ(*r, 20);
-    runner.RunAhead(7);
+    runner.RunAhead(7, 8);
   }  // the destructor stops 7
   std::lock_guard<std::mutex> lock(fake.mutex);
   const std::set<long> stopped(fake.stopped.begin(), fake.stopped.end());
@@ -119,7 +120,7 @@ TEST(InOrderAttempts, TheCallersCancelFlagEndsTheWait) {
   std::atomic<bool> cancel{false};
   caller.ctx.cancel = &cancel;
   InOrderAttempts<long> runner(2, std::ref(fake), caller.ctx);
-  runner.RunAhead(3);
+  runner.RunAhead(3, 3);
   std::thread raise([&cancel] {
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
     cancel = true;
@@ -130,6 +131,28 @@ TEST(InOrderAttempts, TheCallersCancelFlagEndsTheWait) {
   EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
   std::lock_guard<std::mutex> lock(fake.mutex);
   EXPECT_EQ(fake.stopped, (std::vector<long>{3}));
+}
+
+TEST(InOrderAttempts, ThreadsCountTheAttemptTheCallerRunsItself) {
+  FakeAttempts fake;
+  Recorder caller;
+  InOrderAttempts<long> runner(2, std::ref(fake), caller.ctx);
+  runner.RunAhead(5, 4);  // the caller will run 4 itself: one thread left, for 5
+  runner.RunAhead(6, 4);  // none left
+  auto r = runner.Take(4);
+  ASSERT_TRUE(r.ok());
+  runner.StopAll();
+  std::lock_guard<std::mutex> lock(fake.mutex);
+  EXPECT_EQ(std::set<long>(fake.started.begin(), fake.started.end()), (std::set<long>{4, 5}));
+}
+
+TEST(InOrderAttempts, WhatAnAttemptRunAheadThrowsReachesTheCaller) {
+  Recorder caller;
+  InOrderAttempts<long> runner(
+      2, [](long, const RunContext&) -> Result<long> { throw std::runtime_error("out of luck"); }, caller.ctx);
+  runner.RunAhead(1, 0);
+  EXPECT_THROW(runner.Take(0), std::runtime_error);  // run here: thrown here
+  EXPECT_THROW(runner.Take(1), std::runtime_error);  // run ahead: thrown here too
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // Quality kernels on ideal and distorted elements, table-driven with explicit tolerances.
 #include "core/quality.h"
 
+#include <cstring>
 #include <random>
 
 #include <Eigen/Geometry>
@@ -70,12 +71,21 @@ TEST(Quality, ScaledJacobianIsTheCornerByCornerFormulaToTheBit) {
   // ScaledJacobian normalizes each of the 12 edges once for the two corners that share it.
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> jitter(-0.45, 0.45);
-  for (int trial = 0; trial < 1000; ++trial) {
+  // Bit for bit, the sign of an exact 0 included (EXPECT_EQ would take -0 for +0).
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  std::uniform_int_distribution<int> step(-1, 1);
+  int zeros = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
     auto hex = Box(1, 2, 0.5);
     for (auto& p : hex)
-      for (int a = 0; a < 3; ++a) p[a] += (trial % 2 ? 3 : 1) * jitter(rng);  // odd trials: tangled
-    EXPECT_EQ(ScaledJacobian(hex), ScaledJacobianCornerByCorner(hex)) << "trial " << trial;
+      for (int a = 0; a < 3; ++a)
+        if (trial % 4 == 3) p[a] += step(rng);  // on a grid: flat corners, exact zeros
+        else p[a] += (trial % 2 ? 3 : 1) * jitter(rng);  // odd trials: tangled
+    const double fast = ScaledJacobian(hex), plain = ScaledJacobianCornerByCorner(hex);
+    zeros += plain == 0;
+    EXPECT_TRUE(same_bits(fast, plain)) << "trial " << trial << ": " << fast << " vs " << plain;
   }
+  EXPECT_GT(zeros, 10);  // the grid trials reach exact zeros
   auto collapsed = Box(1, 1, 1);
   collapsed[6] = collapsed[7];
   EXPECT_EQ(ScaledJacobian(collapsed), 0.0);

@@ -347,6 +347,11 @@ def case_cancel(c):
     """Ctrl-C mid-stream cancels the call (exit 130), the core stops, the next call is served
     promptly by the only worker, and the memory is given back."""
     s = c.start_server("--max-concurrent", "1", "--max-queued", "1")
+    # One worker gets the cores' fit attempts at once, at most 2 (--attempt-threads' default).
+    m = re.search(r'attempt_threads[=":]+(\d+)', s.log())
+    want = max(1, min(2, os.cpu_count() or 1))
+    c.check(m is not None and int(m.group(1)) == want,
+            f"attempt_threads in the listening line: {m.group(1) if m else None}, expected {want}")
     lp = c.write_json("long.json", LONG)
     sp = c.write_json("small.json", SMALL)
     # warm-up: the small call's own time
