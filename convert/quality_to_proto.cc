@@ -93,6 +93,7 @@ v1::QualityReport QualityToProto(const MeshResult& result, const std::string& na
   pf->set_attempts(U32(fit.attempts));
   pf->set_features_held(fit.features_held);
   pf->set_feature_nodes_released(U32(fit.feature_nodes_released));
+  pf->set_feature_corners_cut(U32(fit.feature_corners_cut));
   pf->set_feature_nodes_restored(U32(result.restore.restored));
   pf->set_extruded_untangled(fit.extruded_untangled);
   pf->set_interface_nodes(U32(fit.interface_nodes));

@@ -79,6 +79,10 @@ Result<FitFigures> Fitter::Run() {
   Measure(inc);
   CollectSurfaceNodes(inc);
   fig_.features_held = fig_.feature_nodes_released == 0;  // set by ReturnToEdges alone
+  std::sort(corners_cut_.begin(), corners_cut_.end());
+  corners_cut_.erase(std::unique(corners_cut_.begin(), corners_cut_.end()), corners_cut_.end());
+  for (std::uint32_t v : corners_cut_)  // those a local pillow's border did not put back
+    if (const auto on = on_patches_.find(v); on == on_patches_.end() || on->second.size() < 2) ++fig_.feature_corners_cut;
   fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ctx_.report("fit", 1.0, "done");
   return fig_;

@@ -281,6 +281,12 @@ struct FitFigures {
   // the other settings (kFree lets every one go: features_held is then false).
   std::uint64_t feature_nodes_released = 0;
   std::vector<ReleasedFeatureNode> released_nodes;  // those nodes (as many as counted above)
+  // Staircase turns cut across (3D method, attempts without PatchPillows::kEachPatch): where a
+  // quad had three corners on one sharp edge, its middle corner went onto the quad's patch
+  // (flat across the edge otherwise), so the edge runs across that quad instead of along its
+  // edges. Counted at the end of the fit (a local pillow's border may have put it back); not
+  // among feature_nodes or feature_nodes_released, and not (yet) used to judge the attempts.
+  std::uint64_t feature_corners_cut = 0;
   std::vector<SurfaceNode> surface_nodes;  // sorted by node; the released ones are not among them
   // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
   // second fit after ImproveQuality left hexes inverted).

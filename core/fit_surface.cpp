@@ -318,6 +318,7 @@ void Fitter::SnapToFeatures(const std::vector<SheetFace>& faces, const std::vect
       for (int a = 0; a < 3; ++a) mesh_.xyz[3 * q[k] + a] = x[a];
       feature[m] = 0;
       on_patches_[q[k]] = {patch};
+      corners_cut_.push_back(q[k]);
       break;
     }
   }

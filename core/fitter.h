@@ -695,6 +695,7 @@ class Fitter {
   double depth_fraction_ = 0.0;  // PadSide's copies within this of their hexes' depth (0: no limit)
   std::unordered_map<std::uint32_t, int> projected_;  // node -> the solid it was projected onto
   std::unordered_set<std::uint32_t> released_;  // Untangle3D: nodes on sharp edges let go (kReleaseWherePoor)
+  std::vector<std::uint32_t> corners_cut_;      // SnapToFeatures' middle corners put onto a patch
   std::unordered_set<std::uint32_t> outline_corner_nodes_;  // SnapToOutlineCorners': they stay when untangling
   std::unordered_map<int, SurfaceFeatures> features_;  // per solid of the 3D method
   std::vector<int> face_patch_;  // SnapToFeatures: per 3D solid face, its patch (-1: no sharp edges)

@@ -684,6 +684,7 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   f.attempts = 2;
   f.features_held = false;
   f.feature_nodes_released = 5;
+  f.feature_corners_cut = 7;
   result.restore.restored = 6;
   f.interface_quads = 20;
   f.interface_nodes = 30;
@@ -706,6 +707,7 @@ TEST(QualityToProto, FitFiguresAndInputWarnings) {
   EXPECT_EQ(pf.attempts(), 2u);
   EXPECT_FALSE(pf.features_held());
   EXPECT_EQ(pf.feature_nodes_released(), 5u);
+  EXPECT_EQ(pf.feature_corners_cut(), 7u);
   EXPECT_EQ(pf.feature_nodes_restored(), 6u);
   EXPECT_EQ(pf.interface_quads(), 20u);
   EXPECT_EQ(pf.interface_nodes(), 30u);

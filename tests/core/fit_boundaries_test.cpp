@@ -774,6 +774,9 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   EXPECT_GT(plain->fit.feature_nodes_released, 0u);
   EXPECT_TRUE(pillowed->fit.features_held);
   EXPECT_EQ(pillowed->fit.feature_nodes_released, 0u);
+  // The turns without the pillows: cut across, and counted apart from the nodes let go.
+  EXPECT_GT(plain->fit.feature_corners_cut, 0u);
+  EXPECT_EQ(pillowed->fit.feature_corners_cut, 0u);
   // Held before the local pillows' retries: those are passed over (AttemptJudge::Makes), and
   // the patch-wide pillows' ring quads kept.
   const auto& defaults = GenerateOptions().fit.retries;
