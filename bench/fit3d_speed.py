@@ -2,16 +2,17 @@
 """Speed of the 3D method's fit (tilted cylinders), against a baseline build.
 
     /usr/bin/python3 bench/fit3d_speed.py [--hexmesh BIN] [--baseline OLD_BIN] [--threads 1,2]
-                                          [--cases 0,2,11,...]
+                                          [--cases 0,2,11,... | all]
 
 Meshes cases of the README's 117 tilted cylinders (bench/tilted_cylinders.py: cases 0-8 are
 its nine, case 9 + 12 k + j the j-th of `--random 12 --seed S` for the k-th S of 61 7 11 23
 31 41 53 71 83, the numbering of bench/results/2026-12-21-*.txt) one at a time, each with `BIN mesh MODEL --local -q --stats-json` and every
 `--attempt-threads` of --threads, and with the baseline build (its own defaults, without the
-flag) when given. Prints per case the attempts, hexes, min scaled Jacobian, rim nodes off and
-the wall time of each run, and whether every run's report is the same (all but the times).
+flag) when given. Prints per case the attempts, hexes, min scaled Jacobian, rim nodes off, the
+staircase turns cut (fit.feature_corners_cut) and the wall time of each run, and whether every run's report is the same (all but the times).
 The default cases need 1, 2, 4, 6, 10 and 17 attempts. Last lines: the total wall time per
-run kind and the ratios to the first one. Exit status 0 when every report agrees, 1 otherwise.
+run kind and the ratios to the first one, and the sums of rim nodes off and turns cut with the
+cases that have any (`--threads 2 --cases all`: the figures of all 117). Exit status 0 when every report agrees, 1 otherwise.
 """
 import argparse
 import json
@@ -61,16 +62,20 @@ def main():
     ap.add_argument("--hexmesh", default=os.path.join(tc.ROOT, "build", "client", "hexmesh"))
     ap.add_argument("--baseline", help="another build's hexmesh, run with its defaults")
     ap.add_argument("--threads", default="1,2", help="--attempt-threads values to run (default 1,2)")
-    ap.add_argument("--cases", default=DEFAULT_CASES, help=f"case numbers of the 117 (default {DEFAULT_CASES})")
+    ap.add_argument("--cases", default=DEFAULT_CASES,
+                    help=f"case numbers of the 117, or all (default {DEFAULT_CASES})")
     args = ap.parse_args()
     cases = the_117()
+    numbers = range(len(cases)) if args.cases == "all" else [int(x) for x in args.cases.split(",")]
+    off_sum = cut_sum = cases_off = 0
+    worst = 1.0
     kinds = ([("baseline", args.baseline, [])] if args.baseline else []) + [
         (f"threads {t}", args.hexmesh, ["--attempt-threads", t]) for t in args.threads.split(",")]
     totals = {k: 0.0 for k, _, _ in kinds}
     all_same = True
-    print("case  attempts  hexes    min SJ  rim off  " + "  ".join(f"{k:>11}" for k, _, _ in kinds) + "  reports")
+    print("case  attempts  hexes    min SJ  rim off  cut  " + "  ".join(f"{k:>11}" for k, _, _ in kinds) + "  reports")
     with tempfile.TemporaryDirectory() as tmp:
-        for n in (int(x) for x in args.cases.split(",")):
+        for n in numbers:
             model_path = os.path.join(tmp, f"{n}.json")
             with open(model_path, "w") as f:
                 json.dump(tc.model(cases[n]), f)
@@ -84,12 +89,17 @@ def main():
             all_same = all_same and same
             st = reports[-1]
             fit = st["fit"]
+            off, cut = fit.get("feature_nodes_released", 0), fit.get("feature_corners_cut", 0)
+            off_sum, cut_sum, cases_off = off_sum + off, cut_sum + cut, cases_off + (off + cut > 0)
+            worst = min(worst, st["scaled_jacobian"]["min"])
             print(f"{n:4d}  {fit['attempts']:8d}  {st['hexes']:7d}  {st['scaled_jacobian']['min']:.3f}   "
-                  f"{fit.get('feature_nodes_released', 0):3d}/{fit['feature_nodes']:<3d} " +
+                  f"{off:3d}/{fit['feature_nodes']:<3d} {cut:4d} " +
                   "  ".join(f"{w:9.1f} s" for w in walls) + ("  same" if same else "  DIFFER"), flush=True)
     first = kinds[0][0]
     print("total wall: " + ", ".join(f"{k} {totals[k]:.1f} s" for k, _, _ in kinds))
-    print("ratio to " + first + ": " + ", ".join(f"{k} {totals[k] / totals[first]:.2f}" for k, _, _ in kinds[1:]))
+    if len(kinds) > 1:
+        print("ratio to " + first + ": " + ", ".join(f"{k} {totals[k] / totals[first]:.2f}" for k, _, _ in kinds[1:]))
+    print(f"rim nodes off {off_sum}, turns cut {cut_sum}, in {cases_off} of {len(numbers)} cases; worst min SJ {worst:.3f}")
     return 0 if all_same else 1
 
 

@@ -55,12 +55,12 @@ Result<FitFigures> Fitter::Run() {
     if (pillows) {
       PillowPatches(keys);
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
-    } else if (local_pillows && !fig_.released_nodes.empty()) {
-      // Around the nodes still off their edges. The nodes ReturnToEdges put back stay
-      // released (free to slide off again in the second untangling) outside the pillow's
-      // border, which holds its own again: holding every one again left case 53 of
-      // bench/results/2026-12-21-local-pillows.txt with a rim node off.
-      const std::vector<char> only = QuadsAtReleasedNodes(keys, options_.released_pillow_rings);
+    } else if (const std::vector<std::uint32_t> seeds = LocalPillowSeeds(); local_pillows && !seeds.empty()) {
+      // Around the nodes still off their edges (and the cut turns' corners). The nodes
+      // ReturnToEdges put back stay released (free to slide off again in the second
+      // untangling) outside the pillow's border, which holds its own again: holding every one
+      // again left case 53 of bench/results/2026-12-21-local-pillows.txt with a rim node off.
+      const std::vector<char> only = QuadsAtNodes(keys, seeds, options_.released_pillow_rings);
       PillowPatches(keys, &only);
       if (options_.untangling == Untangling::kPoorHexes) Untangle3D(general);
     }
@@ -79,8 +79,7 @@ Result<FitFigures> Fitter::Run() {
   Measure(inc);
   CollectSurfaceNodes(inc);
   fig_.features_held = fig_.feature_nodes_released == 0;  // set by ReturnToEdges alone
-  std::sort(corners_cut_.begin(), corners_cut_.end());
-  corners_cut_.erase(std::unique(corners_cut_.begin(), corners_cut_.end()), corners_cut_.end());
+  // (No node is pushed twice: the middle-corner rule clears the feature mark of the node it moves.)
   for (std::uint32_t v : corners_cut_)  // those a local pillow's border did not put back
     if (const auto on = on_patches_.find(v); on == on_patches_.end() || on->second.size() < 2) ++fig_.feature_corners_cut;
   fig_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -346,7 +345,7 @@ bool AttemptJudge::Better(const AttemptScore& r, const AttemptScore& b) const {
   if (r.inverted != b.inverted) return r.inverted < b.inverted;
   const bool rm = MeetsTheBar(r), bm = MeetsTheBar(b);
   if (rm != bm) return rm;
-  if (rm && r.released != b.released) return r.released < b.released;
+  if (rm && r.off() != b.off()) return r.off() < b.off();
   return r.min_sj > b.min_sj;
 }
 
@@ -362,7 +361,9 @@ bool AttemptJudge::Makes(const AttemptScore& best, std::size_t i) {
   if (options_.retries[i].patch_pillows != PatchPillows::kAtReleasedEdgeNodes) return true;
   if (!local_pillows_decided_) {
     local_pillows_decided_ = true;
-    local_pillows_ = !HoldsTheEdges(best);
+    local_pillows_ = options_.local_pillows_at == LocalPillowsAt::kReleasedEdgeNodes
+                         ? !(MeetsTheBar(best) && best.released == 0)
+                         : !HoldsTheEdges(best);
   }
   return local_pillows_;
 }
@@ -378,7 +379,9 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   std::optional<HexMesh> input;
   if (may_retry) input = mesh;
   Result<FitFigures> best = Fitter(mesh, model, solids, options, ctx).Run();
-  auto score = [](const FitFigures& f) { return AttemptScore{f.inverted_after_fit, f.min_sj_after_fit, f.feature_nodes_released}; };
+  auto score = [](const FitFigures& f) {
+    return AttemptScore{f.inverted_after_fit, f.min_sj_after_fit, f.feature_nodes_released, f.feature_corners_cut};
+  };
   AttemptJudge judge(options, options.retry_below);
   if (!best || !may_retry || judge.Done(score(*best), 0)) {
     if (best) best->attempts = 1;

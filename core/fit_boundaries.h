@@ -131,12 +131,25 @@ enum class SheetPastCaps {
 enum class PatchPillows {
   kNone,       // the interface quads as the lattice gives them (the method before 2026-12-20)
   kEachPatch,  // a pillow around the padding of each patch of a solid with sharp edges (default)
-  // None first; then, where the untangling left sharp-edge nodes off their edges, a pillow
-  // (per patch, as kEachPatch's) around the padding of the interface quads at them
+  // None first; then, where the untangling left sharp-edge nodes off their edges (and where
+  // staircase turns were cut, FitOptions::local_pillows_at), a pillow (per patch, as
+  // kEachPatch's) around the padding of the interface quads at them
   // (FitOptions::released_pillow_rings), its border's nodes back onto their edges, and the
   // mesh untangled again. For the cases where the staircase turns at a few rim nodes and
-  // the patch-wide pillow's thin hexes tangle (retries; bench/results/2026-12-21-local-pillows.txt).
+  // the patch-wide pillow's thin hexes tangle (retries; bench/results/2026-12-21-local-pillows.txt,
+  // with the cut turns bench/results/2026-12-21-judged-by-cuts.txt).
   kAtReleasedEdgeNodes,
+};
+
+// Where PatchPillows::kAtReleasedEdgeNodes pillows (FitOptions::local_pillows_at).
+enum class LocalPillowsAt {
+  // The interface quads at the sharp-edge nodes the untangling let go (the pillows' seeds
+  // before 2026-12-21's judging of cut turns; the judge still counts the cuts).
+  kReleasedEdgeNodes,
+  // Those and the quads at the staircase turns the middle-corner rule cut (FitFigures::
+  // feature_corners_cut): the pillow's border puts each such corner back onto its edge, so
+  // the edge runs along mesh edges there again (default).
+  kReleasedNodesAndCutTurns,
 };
 
 // One attempt of the 3D method (see FitOptions::retries).
@@ -176,15 +189,20 @@ struct FitOptions {
   ExtrudedUntangling extruded_untangling = ExtrudedUntangling::kOff;
   SheetPastCaps sheet_past_caps = SheetPastCaps::kTapered;
   PatchPillows patch_pillows = PatchPillows::kEachPatch;
-  // PatchPillows::kAtReleasedEdgeNodes: the pillowed quads are those with a released node (0),
-  // and those sharing a node with them, this many times over (rings of quads). [0, 8], default 1.
+  // PatchPillows::kAtReleasedEdgeNodes: the pillowed quads are those with a released node or
+  // a cut turn's corner (local_pillows_at) (0), and those sharing a node with them, this many
+  // times over (rings of quads). [0, 8], default 1.
   int released_pillow_rings = 1;
+  // PatchPillows::kAtReleasedEdgeNodes: what its pillows go around (LocalPillowsAt); default
+  // the nodes let go and the cut turns.
+  LocalPillowsAt local_pillows_at = LocalPillowsAt::kReleasedNodesAndCutTurns;
   // When an attempt of the 3D method leaves its worst hex below retry_below (scaled Jacobian,
   // [-1, 1], default 0.3, the issue's bar), or reaches it only with nodes let go off sharp
-  // edges, the fit is made again from the input mesh with each of `retries` in turn: until one
-  // reaches it with every edge node held, or, once only kFree attempts are left, until one
-  // reaches it at all. Kept: the fewest inverted hexes, then reaching the bar, then the fewest
-  // edge nodes off their edges, then the highest minimum (AttemptJudge). Which settings reach it is chaotic
+  // edges or staircase turns cut, the fit is made again from the input mesh with each of
+  // `retries` in turn: until one reaches it with every edge node held and no turn cut, or,
+  // once only kFree attempts are left, until one reaches it at all. Kept: the fewest inverted
+  // hexes, then reaching the bar, then the fewest places off the sharp edges (edge nodes let
+  // go plus turns cut), then the highest minimum (AttemptJudge). Which settings reach it is chaotic
   // in the node positions (a rounding difference can decide), so further attempts catch most
   // of the cases the first leaves; they cost time only in those cases. (This is
   // FitBoundaries' own rule; GenerateMesh by default judges each attempt after improving it
@@ -193,10 +211,11 @@ struct FitOptions {
   // pillow the patches and let edge nodes go only where hexes stay poor, the next ones do the
   // same without the pillows (the pillowed hexes are thinner, and some cases reach the bar
   // only with many rim nodes let go with them, few without), the next ones pillow only the
-  // quads at the edge nodes still let go (kAtReleasedEdgeNodes: where the patch-wide pillow's
-  // thin hexes tangle at a rim but a turn of the staircase needs its ring quad; rings 1, 2 and
-  // 0, then the other settings at ring 1; made only when the best attempt before them leaves
-  // edge nodes off or misses the bar, AttemptJudge::Makes), the last ones let every edge node
+  // quads at the edge nodes still let go and at the cut turns (kAtReleasedEdgeNodes,
+  // local_pillows_at: where the patch-wide pillow's thin hexes tangle at a rim but a turn of
+  // the staircase needs its ring quad; rings 1, 2 and 0, then the other settings at ring 1;
+  // made only when the best attempt before them leaves edge nodes off or turns cut, or misses
+  // the bar, AttemptJudge::Makes), the last ones let every edge node
   // leave its edge, without pillows (validity before crisp edges). Thresholds in (0, 1];
   // empty: one attempt.
   static constexpr PatchPillows kPillows = PatchPillows::kEachPatch, kNoPillows = PatchPillows::kNone,
@@ -285,7 +304,8 @@ struct FitFigures {
   // quad had three corners on one sharp edge, its middle corner went onto the quad's patch
   // (flat across the edge otherwise), so the edge runs across that quad instead of along its
   // edges. Counted at the end of the fit (a local pillow's border may have put it back); not
-  // among feature_nodes or feature_nodes_released, and not (yet) used to judge the attempts.
+  // among feature_nodes or feature_nodes_released; the attempts are judged by both
+  // (AttemptScore::off).
   std::uint64_t feature_corners_cut = 0;
   std::vector<SurfaceNode> surface_nodes;  // sorted by node; the released ones are not among them
   // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
@@ -314,6 +334,10 @@ struct AttemptScore {
   std::uint64_t inverted = 0;  // hexes with scaled Jacobian <= 0
   double min_sj = 0.0;         // the lowest scaled Jacobian, [-1, 1]
   std::uint64_t released = 0;  // sharp-edge nodes left off their edges
+  std::uint64_t cut = 0;       // staircase turns cut across (FitFigures::feature_corners_cut)
+  // The places where a sharp edge does not run along mesh edges: a node let go rounds it, a
+  // cut turn takes it across a quad (both a local defect of about one cell).
+  std::uint64_t off() const { return released + cut; }
 };
 
 // How the 3D method's attempts are chosen and when the retries stop (FitOptions::retries),
@@ -321,30 +345,35 @@ struct AttemptScore {
 // the options: they outlive it.
 class AttemptJudge {
  public:
-  // `held_min`: an attempt that meets the bar with every edge node held ends the retries once
-  // its minimum reaches this too (FitBoundaries: the bar; GenerateMesh: the improvement
+  // `held_min`: an attempt that meets the bar holding the edges (HoldsTheEdges) ends the
+  // retries once its minimum reaches this too (FitBoundaries: the bar; GenerateMesh: the improvement
   // stage's target, since a later attempt may hold the nodes higher).
   AttemptJudge(const FitOptions& options, double held_min) : options_(options), held_min_(held_min) {}
 
   // No inverted hex, and the minimum at or above options.retry_below.
   bool MeetsTheBar(const AttemptScore& a) const { return a.inverted == 0 && a.min_sj >= options_.retry_below; }
-  // Meets the bar with every edge node on its edge.
-  bool HoldsTheEdges(const AttemptScore& a) const { return MeetsTheBar(a) && a.released == 0; }
+  // Meets the bar with every edge node on its edge and no staircase turn cut: the sharp edges
+  // run along mesh edges everywhere.
+  bool HoldsTheEdges(const AttemptScore& a) const { return MeetsTheBar(a) && a.off() == 0; }
 
   // Whether attempt `r` beats `b`: fewer inverted hexes, then meeting the bar, then (both
-  // meeting it) fewer edge nodes off their edges, then the higher minimum.
+  // meeting it) fewer places off the sharp edges (AttemptScore::off: nodes let go plus turns
+  // cut), then the higher minimum. So an attempt that keeps the edges at the bar beats one
+  // that cuts them for a higher minimum: the issue asks for the edges kept and the bar met
+  // (bench/results/2026-12-21-judged-by-cuts.txt).
   bool Better(const AttemptScore& r, const AttemptScore& b) const;
 
   // Whether the retries stop before retries[next] (next == retries.size(): none left), with
-  // `best` the best attempt so far: it meets the bar, and holds every edge node at held_min
-  // or above, or no retry is left, or retries[next] lets every edge node go
-  // (FeatureNodes::kFree: it cannot hold more).
+  // `best` the best attempt so far: it holds the edges (HoldsTheEdges: the bar, every edge
+  // node, no turn cut) at held_min or above; or it meets the bar and no retry is left, or
+  // retries[next] lets every edge node go (FeatureNodes::kFree: it cannot hold more).
   bool Done(const AttemptScore& best, std::size_t next) const;
 
   // Whether retries[i] is made (call in order, once per retry not Done). The attempts with
-  // pillows only at the released edge nodes (PatchPillows::kAtReleasedEdgeNodes) are made only
-  // when the best attempt before the first of them leaves edge nodes off (or misses the bar):
-  // they hold the nodes others let go, and where none is let go they would only trade the
+  // local pillows (PatchPillows::kAtReleasedEdgeNodes) are made only when the best attempt
+  // before the first of them leaves edge nodes off or turns cut (or misses the bar; with
+  // LocalPillowsAt::kReleasedEdgeNodes cut turns do not count: those attempts would leave them
+  // cut): they hold what others let go, and where all is held they would only trade the
   // patch-wide pillows' ring quads for a higher minimum (the README's cylinder: 178 rim nodes
   // at 0.336 for 118 at 0.379, its rims covered less closely).
   bool Makes(const AttemptScore& best, std::size_t i);

@@ -1,7 +1,8 @@
 // The 3D method's pillows around the padding of each patch of a solid with sharp edges
 // (PatchPillows::kEachPatch, fit_boundaries.h): every edge of a patch's border gets a ring
 // quad on the patch's side, so no interface quad has two edges on a sharp edge. With
-// kAtReleasedEdgeNodes, the same for the quads around the edge nodes the untangling let go.
+// kAtReleasedEdgeNodes, the same for the quads around the edge nodes the untangling let go
+// (and the staircase turns cut, LocalPillowsAt).
 #include "core/fitter.h"
 
 namespace hexmesh::fit_detail {
@@ -43,9 +44,17 @@ void Fitter::PlacePillowCopies(std::size_t hexes_before, std::size_t nodes_befor
     for (int a = 0; a < 3; ++a) mesh_.xyz[3 * c + a] = q[a];
 }
 
-std::vector<char> Fitter::QuadsAtReleasedNodes(const std::vector<FaceKey>& keys, int rings) const {
-  std::unordered_set<std::uint32_t> nodes;
-  for (const ReleasedFeatureNode& r : fig_.released_nodes) nodes.insert(r.node);
+std::vector<std::uint32_t> Fitter::LocalPillowSeeds() const {
+  std::vector<std::uint32_t> seeds;
+  for (const ReleasedFeatureNode& r : fig_.released_nodes) seeds.push_back(r.node);
+  if (options_.local_pillows_at == LocalPillowsAt::kReleasedNodesAndCutTurns)
+    seeds.insert(seeds.end(), corners_cut_.begin(), corners_cut_.end());
+  return seeds;
+}
+
+std::vector<char> Fitter::QuadsAtNodes(const std::vector<FaceKey>& keys, const std::vector<std::uint32_t>& seeds,
+                                       int rings) const {
+  std::unordered_set<std::uint32_t> nodes(seeds.begin(), seeds.end());
   std::vector<char> only(keys.size(), 0);
   for (int ring = 0;; ++ring) {
     for (std::size_t i = 0; i < keys.size(); ++i)

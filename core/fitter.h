@@ -559,9 +559,13 @@ class Fitter {
   // `only`: when given, the quads of `keys` to pillow (one flag per key); the others are not.
   void PillowPatches(const std::vector<FaceKey>& keys, const std::vector<char>* only = nullptr);
 
-  // PatchPillows::kAtReleasedEdgeNodes: the flags of `keys` (as PillowPatches') whose quads
-  // have a node of fig_.released_nodes, or share a node with such a quad (`rings` times).
-  std::vector<char> QuadsAtReleasedNodes(const std::vector<FaceKey>& keys, int rings) const;
+  // PatchPillows::kAtReleasedEdgeNodes: where its pillow goes, the nodes of fig_.released_nodes
+  // and (LocalPillowsAt::kReleasedNodesAndCutTurns) the corners corners_cut_ took off edges.
+  std::vector<std::uint32_t> LocalPillowSeeds() const;
+  // The flags of `keys` (as PillowPatches') whose quads have a node of `seeds`, or share a
+  // node with such a quad (`rings` times).
+  std::vector<char> QuadsAtNodes(const std::vector<FaceKey>& keys, const std::vector<std::uint32_t>& seeds,
+                                 int rings) const;
 
   // Where PillowPatches' copies go: the pillow (PadSide) made the hexes from hexes_before on
   // and the nodes from nodes_before on, its copies.

@@ -223,7 +223,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     // one runs, the one the judge would take next if it changed nothing runs ahead
     // (options.attempt_threads), so the attempts taken are those of taking them in turn.
     auto score = [](const FittedAndImproved& a) {
-      return AttemptScore{a.inverted, a.improve.min_sj_after, a.fit.feature_nodes_released};
+      return AttemptScore{a.inverted, a.improve.min_sj_after, a.fit.feature_nodes_released, a.fit.feature_corners_cut};
     };
     const HexMesh input = std::move(mesh.value());  // read by the attempts run ahead
     FitOptions first_fit = options.fit;
@@ -254,8 +254,16 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     // The attempt taken runs on this thread unless it was run ahead (its messages and progress
     // reach ctx as they come); the one likely next is started ahead before it.
     if (const long next = likely_after(-1, nullptr); next >= 0) runner.RunAhead(next, -1);
+    // Each attempt's score, as the judge sees it (-vv), so a choice can be followed.
+    auto note_score = [&](std::uint64_t n, const FittedAndImproved& a) {
+      const AttemptScore s = score(a);
+      ctx.note(LogLevel::kDebug, "fit: attempt " + std::to_string(n) + " scored min " + Fixed(s.min_sj) + ", " +
+                                     std::to_string(s.inverted) + " inverted, " + std::to_string(s.released) +
+                                     " edge nodes off, " + std::to_string(s.cut) + " turns cut");
+    };
     auto first = runner.Take(-1);
     if (!first) return first.error();
+    note_score(1, first->out);
     lap_attempt(first->out);
     mesh.value() = std::move(first->mesh);
     kept = std::move(first->out);
@@ -265,7 +273,8 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       if (judge.Done(score(kept), static_cast<std::size_t>(i))) break;
       if (!judge.Makes(score(kept), static_cast<std::size_t>(i))) continue;
       ctx.note(LogLevel::kInfo, "fit: attempt " + std::to_string(attempts + 1) + " (the kept one left " +
-                                    std::to_string(kept.fit.feature_nodes_released) + " edge nodes off, min " +
+                                    std::to_string(kept.fit.feature_nodes_released) + " edge nodes off and " +
+                                    std::to_string(kept.fit.feature_corners_cut) + " turns cut, min " +
                                     Fixed(kept.improve.min_sj_after) + ")");
       runner.StopBefore(i);
       if (const long next = likely_after(i, &kept); next >= 0) runner.RunAhead(next, i);
@@ -273,6 +282,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       if (!r) return r.error();
       lap_attempt(r->out);
       ++attempts;
+      note_score(attempts, r->out);
       fit_seconds += r->out.fit.seconds;
       if (judge.Better(score(r->out), score(kept))) {
         kept = std::move(r->out);

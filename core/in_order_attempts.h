@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <exception>
 #include <functional>
 #include <memory>
@@ -64,7 +65,11 @@ class InOrderAttempts {
       } catch (...) {
         p->exception = std::current_exception();  // rethrown to the caller when taken
       }
-      p->done.store(true, std::memory_order_release);
+      {
+        std::lock_guard<std::mutex> lock(p->mutex);
+        p->done = true;
+      }
+      p->finished.notify_all();
     });
     ahead_.push_back(std::move(a));
   }
@@ -86,32 +91,30 @@ class InOrderAttempts {
       a->events.clear();
       a->live = true;
     }
-    while (!a->done.load(std::memory_order_acquire)) {
+    // Woken when it ends; the caller's cancel flag has no signal, so it is polled meanwhile.
+    for (std::unique_lock<std::mutex> lock(a->mutex);
+         !a->finished.wait_for(lock, std::chrono::milliseconds(5), [a] { return a->done; });) {
       if (ctx_.cancelled()) {
+        lock.unlock();
         StopAll();
         return Cancelled("cancelled while fitting boundaries (an attempt)");
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     a->thread.join();
     const std::exception_ptr exception = a->exception;
     std::optional<Result<T>> r;
     if (!exception) r.emplace(std::move(*a->result));
-    for (std::size_t i = 0; i < ahead_.size(); ++i)
-      if (ahead_[i].get() == a) ahead_.erase(ahead_.begin() + static_cast<std::ptrdiff_t>(i));
+    Drop(a);
     if (exception) std::rethrow_exception(exception);  // as if it had run on this thread
     return std::move(*r);
   }
 
   // Stops and drops the attempts started ahead with an index below `index` (passed over).
   void StopBefore(long index) {
-    for (std::size_t i = 0; i < ahead_.size();)
-      if (ahead_[i]->index < index) {
-        Stop(*ahead_[i]);
-        ahead_.erase(ahead_.begin() + static_cast<std::ptrdiff_t>(i));
-      } else {
-        ++i;
-      }
+    while (Ahead* a = FirstBelow(index)) {
+      Stop(*a);
+      Drop(a);
+    }
   }
 
   // Stops and drops every attempt started ahead (returns once their threads have ended).
@@ -129,11 +132,13 @@ class InOrderAttempts {
   };
   struct Ahead {
     long index = 0;
-    std::atomic<bool> stop{false}, done{false};
+    std::atomic<bool> stop{false};
     RunContext ctx;
-    std::mutex mutex;           // guards events and live
-    std::vector<Event> events;  // its messages until it is taken
-    bool live = false;          // taken: its messages go straight to the caller's context
+    std::mutex mutex;                  // guards events, live and done
+    std::condition_variable finished;  // notified when done is set
+    std::vector<Event> events;         // its messages until it is taken
+    bool live = false;                 // taken: its messages go straight to the caller's context
+    bool done = false;                 // run_ has returned or thrown
     std::unique_ptr<Result<T>> result;
     std::exception_ptr exception;  // what run_ threw instead, if it did
     std::thread thread;
@@ -146,6 +151,19 @@ class InOrderAttempts {
     for (auto& a : ahead_)
       if (a->index == index) return a.get();
     return nullptr;
+  }
+  Ahead* FirstBelow(long index) {
+    for (auto& a : ahead_)
+      if (a->index < index) return a.get();
+    return nullptr;
+  }
+  // Removes `a` (its thread joined) from ahead_.
+  void Drop(const Ahead* a) {
+    for (auto it = ahead_.begin(); it != ahead_.end(); ++it)
+      if (it->get() == a) {
+        ahead_.erase(it);
+        return;
+      }
   }
 
   int threads_;

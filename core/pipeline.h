@@ -197,11 +197,12 @@ enum class FitAttemptChoice {
   // Each attempt is improved (ImproveQuality) and its released rim nodes put back
   // (RestoreFeatureNodes, with restore_features kAfterImprove) before it is judged, by the same
   // order as FitBoundaries' (fewest inverted hexes, then reaching FitOptions::retry_below, then
-  // the fewest edge nodes off their edges, then the highest minimum). The retries stop at the
-  // first that reaches ImproveOptions::target_min_sj with every edge node on its edge, or at
+  // the fewest places off the sharp edges: edge nodes off and staircase turns cut, then the
+  // highest minimum). The retries stop at the first that reaches
+  // ImproveOptions::target_min_sj with every edge node on its edge and no turn cut, or at
   // the attempts that let every edge node go (kFree) once one reaches the bar; the local
   // pillows' retries are passed over when an earlier attempt reaches the bar with every edge
-  // node held (AttemptJudge, fit_boundaries.h) (default). Why: the fit's
+  // node held and no turn cut (AttemptJudge, fit_boundaries.h) (default). Why: the fit's
   // untangling is local and greedy, and the improvement stage's max-min ascent often raises
   // an attempt that the fit judged poor: a tilted cylinder (r 6.48) whose pillowed first
   // attempt left a hex inverted (-0.083, 2 rim nodes let go) ends at 0.360 with all 90 rim

@@ -576,17 +576,45 @@ std::size_t Inverted(const HexMesh& mesh, double* worst) {
   return n;
 }
 
+// GenerateMesh with one attempt (no retries) of these pillows.
+Result<MeshResult> OneAttempt(const Model& m, PatchPillows pillows,
+                              LocalPillowsAt at = LocalPillowsAt::kReleasedNodesAndCutTurns) {
+  GenerateOptions o;
+  o.fit.retries.clear();
+  o.fit.patch_pillows = pillows;
+  o.fit.local_pillows_at = at;
+  auto out = GenerateMesh(m, o, {});
+  EXPECT_TRUE(out.ok()) << out.error().message;
+  return out;
+}
+
+// The defaults with no pillows in any attempt (PatchPillows::kNone, and only those retries).
+GenerateOptions WithoutPillows() {
+  GenerateOptions o;
+  o.fit.patch_pillows = PatchPillows::kNone;
+  auto& retries = o.fit.retries;
+  retries.erase(std::remove_if(retries.begin(), retries.end(),
+                               [](const FitAttempt& a) { return a.patch_pillows != PatchPillows::kNone; }),
+                retries.end());
+  return o;
+}
+
+// Case 5 of the README's 117 (the sixth of bench/tilted_cylinders.py's fixed cases): a small
+// tilted cylinder in a 40^3 air box of base size 4, in a bubble of size 1.5 off the centre.
+Cylinder CaseFivesCylinder() { return MakeCylinder({-6, -6, -9}, {6, 6, 12}, 5); }
+Model CaseFivesModel(const Cylinder& c) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
+  m.bodies.push_back({"iron", 2, c});
+  return m;
+}
+
 // A small tilted cylinder whose staircase meets itself across edges at its rims: the 3D
 // method's labels are made manifold before padding, so no node of the mesh pinches the
 // iron/air interface (checked here with an independent count).
 TEST(FitBoundaries, ATiltedCylindersLabelsAreMadeManifold) {
-  Model m = Domain(-20, 20, 4);
-  m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
-  Cylinder c;
-  c.base = {-6, -6, -9};
-  c.axis = {6, 6, 12};
-  c.radius = 5;
-  m.bodies.push_back({"iron", 2, c});
+  const Cylinder c = CaseFivesCylinder();
+  const Model m = CaseFivesModel(c);
   const auto out = GenerateMesh(m, {}, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_GT(out->fit.hexes_unpinched, 0u);  // the case has pinches to remove
@@ -679,6 +707,54 @@ double LargestRimGap(const HexMesh& mesh, const Cylinder& c, double t_rim, doubl
   return gap * c.radius;
 }
 
+// The rim circle at axial position t_rim as the mesh follows it: its interface nodes (within
+// `tolerance`) and the hex edges joining two of them. A rim that runs along mesh edges all
+// around is one piece in which every node has two such edges; where it runs across a quad (a
+// staircase turn cut) the two nodes beside the turn have one each, and the rim falls apart.
+struct RimAlongEdges {
+  std::size_t nodes = 0;
+  std::size_t broken = 0;  // rim nodes not joined to exactly two others along the rim
+  std::size_t pieces = 0;  // connected pieces of the rim's nodes and edges
+};
+RimAlongEdges FollowRim(const HexMesh& mesh, const Cylinder& c, double t_rim, double tolerance = 2e-3) {
+  std::vector<char> in_iron(mesh.node_count(), 0), in_air(mesh.node_count(), 0), on_rim(mesh.node_count(), 0);
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (int k = 0; k < 8; ++k) (mesh.hex_material[h] == 2 ? in_iron : in_air)[mesh.hexes[8 * h + k]] = 1;
+  const Eigen::Vector3d u = c.axis.normalized();
+  RimAlongEdges out;
+  std::map<std::uint32_t, std::uint32_t> parent;  // union-find over the rim's nodes
+  for (std::uint32_t v = 0; v < mesh.node_count(); ++v) {
+    if (!in_iron[v] || !in_air[v]) continue;
+    const Eigen::Vector3d d = mesh.node(v) - c.base - t_rim * u;
+    const double t = d.dot(u);
+    if (std::hypot(t, (d - t * u).norm() - c.radius) > tolerance) continue;
+    on_rim[v] = 1;
+    parent[v] = v;
+    ++out.nodes;
+  }
+  auto root = [&](std::uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+  for (std::size_t h = 0; h < mesh.hex_count(); ++h)
+    for (const auto& e : hex::kEdgeCorners) {
+      const std::uint32_t a = mesh.hexes[8 * h + e[0]], b = mesh.hexes[8 * h + e[1]];
+      if (on_rim[a] && on_rim[b]) edges.insert(std::minmax(a, b));
+    }
+  std::map<std::uint32_t, int> degree;
+  for (const auto& [a, b] : edges) {
+    ++degree[a];
+    ++degree[b];
+    parent[root(a)] = root(b);
+  }
+  for (const auto& [v, p] : parent) {
+    out.broken += degree[v] != 2;
+    out.pieces += root(v) == v;
+  }
+  return out;
+}
+
 // The issue's bars for a cylinder fitted in `m`, measured here from the mesh: conforming,
 // no inverted hex, min scaled Jacobian >= 0.3, the iron's volume within 0.5 % of the exact
 // one, every interface node within 1 % of the local size from the cylinder.
@@ -747,6 +823,46 @@ TEST(FitBoundaries, AttemptsJudgedByTheImprovedMeshHoldTheRims) {
   ExpectTheIssuesBars(out->mesh, m, c);
 }
 
+// A small tilted cylinder (case 5 of the README's 117) where the attempts without the
+// patch-wide pillows reach a higher minimum (0.455 against 0.345) but cut staircase turns,
+// so that the rims run across quads there. The attempts are judged by the nodes let go plus
+// the turns cut (AttemptJudge), so a pillowed attempt is kept: both rims run along mesh edges
+// all around (measured here from the mesh), at the bar. With only the attempts without
+// pillows, the same measure finds the rims in as many pieces as the report counts cuts.
+TEST(FitBoundaries, ATiltedCylindersRimsRunAlongMeshEdgesWhereAttemptsWithoutPillowsCutThem) {
+  const Cylinder c = CaseFivesCylinder();
+  const Model m = CaseFivesModel(c);
+  const auto plain = GenerateMesh(m, WithoutPillows(), {});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  std::size_t plain_pieces = 0;
+  for (const double t : {0.0, c.axis.norm()}) {
+    const RimAlongEdges rim = FollowRim(out->mesh, c, t);
+    EXPECT_GT(rim.nodes, 20u) << "rim " << t;
+    EXPECT_EQ(rim.broken, 0u) << "rim " << t;
+    EXPECT_EQ(rim.pieces, 1u) << "rim " << t;
+    const RimAlongEdges cut = FollowRim(plain->mesh, c, t);
+    EXPECT_GT(cut.broken, 0u) << "rim " << t;
+    EXPECT_GT(cut.pieces, 1u) << "rim " << t;
+    plain_pieces += cut.pieces;
+  }
+  EXPECT_EQ(out->fit.feature_corners_cut, 0u);
+  EXPECT_EQ(out->fit.feature_nodes_released, 0u);
+  // Without pillows the higher minimum (the choice before the cuts were judged) ...
+  EXPECT_GT(plain->quality.scaled_jacobian.min, out->quality.scaled_jacobian.min);
+  EXPECT_GT(plain->fit.feature_corners_cut, 0u);
+  // ... and each cut turn (or node let go) takes one node out of the rim's loop, so a rim
+  // cut k times falls into k pieces (each rim is cut here, and no two cuts are neighbours):
+  // the report's counts, read back from the mesh.
+  EXPECT_EQ(plain_pieces, plain->fit.feature_corners_cut + plain->fit.feature_nodes_released);
+  EXPECT_EQ(testing::CheckConformity(out->mesh, m.domain.box), "");
+  double worst = 1.0;
+  EXPECT_EQ(Inverted(out->mesh, &worst), 0u) << "worst " << worst;
+  EXPECT_GE(worst, 0.3);
+  EXPECT_LE(FarthestInterfaceNode(out->mesh, c), 0.01);
+}
+
 // The README's tilted cylinder. Without the pillows around its patches (PatchPillows::kNone)
 // the lattice's staircase turns leave quads with three corners on a rim, and the fit keeps
 // its hexes above the bar only by letting some rim nodes go: the rims are rounded there.
@@ -756,13 +872,8 @@ TEST(FitBoundaries, AttemptsJudgedByTheImprovedMeshHoldTheRims) {
 TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
   const Cylinder c = MakeCylinder({-10, -10, -20}, {20, 20, 40}, 12);
   const Model m = CylinderInBubble(c);
-  GenerateOptions without;  // no pillows in any attempt
-  without.fit.patch_pillows = PatchPillows::kNone;
+  GenerateOptions without = WithoutPillows();
   without.restore_features = RestoreFeatures::kOff;  // the fit's own result
-  auto& retries = without.fit.retries;
-  retries.erase(std::remove_if(retries.begin(), retries.end(),
-                               [](const FitAttempt& a) { return a.patch_pillows != PatchPillows::kNone; }),
-                retries.end());
   const auto plain = GenerateMesh(m, without, {});
   const auto pillowed = GenerateMesh(m, {}, {});
   ASSERT_TRUE(plain.ok()) << plain.error().message;
@@ -800,16 +911,9 @@ TEST(FitBoundaries, PillowsAroundThePatchesHoldATiltedCylindersRims) {
 TEST(FitBoundaries, LocalPillowsAtReleasedNodesHoldTheRims) {
   const Cylinder c = MakeCylinder({22.1, -4.27, -0.88}, {-38.7, 1.84, -13.8}, 9.51);
   const Model m = CylinderInBubble(c);
-  auto once = [&](PatchPillows p) {
-    GenerateOptions o;
-    o.fit.retries.clear();
-    o.fit.patch_pillows = p;
-    auto out = GenerateMesh(m, o, {});
-    EXPECT_TRUE(out.ok()) << out.error().message;
-    return out;
-  };
-  const auto plain = once(PatchPillows::kNone);
-  const auto local = once(PatchPillows::kAtReleasedEdgeNodes);
+  const auto plain = OneAttempt(m, PatchPillows::kNone);
+  // (Around the cut turns too: below.)
+  const auto local = OneAttempt(m, PatchPillows::kAtReleasedEdgeNodes, LocalPillowsAt::kReleasedEdgeNodes);
   ASSERT_TRUE(plain.ok() && local.ok());
   EXPECT_FALSE(plain->fit.features_held);
   EXPECT_GT(plain->fit.feature_nodes_released, 0u);
@@ -820,6 +924,31 @@ TEST(FitBoundaries, LocalPillowsAtReleasedNodesHoldTheRims) {
   EXPECT_LE(LargestRimGap(local->mesh, c, 0.0), 2 * 1.34);
   EXPECT_LE(LargestRimGap(local->mesh, c, c.axis.norm()), 2 * 1.34);
   ExpectTheIssuesBars(local->mesh, m, c);
+}
+
+// A tilted cylinder (case 10 of the README's 117, bench/results/2026-12-21-judged-by-cuts.txt)
+// whose patch-wide pillowed attempts all miss the bar, and whose attempts without them cut 62
+// staircase turns. One attempt with the local pillows around the released nodes only leaves
+// the turns cut; around the cut turns too (LocalPillowsAt's default) the pillow's border puts
+// every such corner back onto its rim: both rims run along mesh edges all around (measured
+// here from the mesh), and the issue's bars hold.
+TEST(FitBoundaries, LocalPillowsAtCutTurnsPutTheRimsBackOnMeshEdges) {
+  const Cylinder c = MakeCylinder({19.42, 7.99, -13.24}, {-32.79, -11.67, 21.29}, 12.26);
+  const Model m = CylinderInBubble(c);
+  const auto released_only = OneAttempt(m, PatchPillows::kAtReleasedEdgeNodes, LocalPillowsAt::kReleasedEdgeNodes);
+  const auto with_turns = OneAttempt(m, PatchPillows::kAtReleasedEdgeNodes, LocalPillowsAt::kReleasedNodesAndCutTurns);
+  ASSERT_TRUE(released_only.ok() && with_turns.ok());
+  EXPECT_GT(released_only->fit.feature_corners_cut, 0u);
+  EXPECT_EQ(with_turns->fit.feature_corners_cut, 0u);
+  EXPECT_EQ(with_turns->fit.feature_nodes_released, 0u);
+  for (const double t : {0.0, c.axis.norm()}) {
+    EXPECT_GT(FollowRim(released_only->mesh, c, t).pieces, 1u) << "rim " << t;
+    const RimAlongEdges rim = FollowRim(with_turns->mesh, c, t);
+    EXPECT_GT(rim.nodes, 50u) << "rim " << t;
+    EXPECT_EQ(rim.broken, 0u) << "rim " << t;
+    EXPECT_EQ(rim.pieces, 1u) << "rim " << t;
+  }
+  ExpectTheIssuesBars(with_turns->mesh, m, c);
 }
 
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
@@ -1160,7 +1289,7 @@ TEST(FitBoundaries, SurfaceNodesSlideOnTheirSurfaceInTheImprovement) {
 }
 
 // The order of the attempts, on made-up scores (FitOptions' default retries, bar 0.3).
-TEST(AttemptJudge, OrdersAttemptsByInvertedThenBarThenReleasedThenMinimum) {
+TEST(AttemptJudge, OrdersAttemptsByInvertedThenBarThenPlacesOffTheEdgesThenMinimum) {
   const FitOptions options;
   const AttemptJudge judge(options, 0.35);
   struct Row {
@@ -1169,12 +1298,15 @@ TEST(AttemptJudge, OrdersAttemptsByInvertedThenBarThenReleasedThenMinimum) {
     const char* why;
   };
   const Row rows[] = {
-      {{0, -0.1, 9}, {1, 0.9, 0}, true, "fewer inverted hexes first"},
-      {{0, 0.31, 5}, {0, 0.29, 0}, true, "then meeting the bar"},
-      {{0, 0.31, 0}, {0, 0.60, 1}, true, "then, both past the bar, fewer released nodes"},
-      {{0, 0.40, 2}, {0, 0.35, 2}, true, "then the higher minimum"},
-      {{0, 0.20, 0}, {0, 0.25, 3}, false, "below the bar the released nodes do not count"},
-      {{0, 0.35, 1}, {0, 0.35, 1}, false, "a tie keeps the earlier one"},
+      {{0, -0.1, 9, 9}, {1, 0.9, 0, 0}, true, "fewer inverted hexes first"},
+      {{0, 0.31, 5, 9}, {0, 0.29, 0, 0}, true, "then meeting the bar"},
+      {{0, 0.31, 0, 0}, {0, 0.60, 1, 0}, true, "then, both past the bar, fewer released nodes"},
+      {{0, 0.31, 0, 0}, {0, 0.60, 0, 1}, true, "or fewer turns cut"},
+      {{0, 0.31, 2, 0}, {0, 0.60, 0, 26}, true, "counted together: 2 nodes off beat 26 turns cut"},
+      {{0, 0.31, 1, 2}, {0, 0.60, 2, 0}, false, "3 places off lose to 2"},
+      {{0, 0.40, 2, 1}, {0, 0.35, 1, 2}, true, "as many places off: then the higher minimum"},
+      {{0, 0.20, 0, 0}, {0, 0.25, 3, 9}, false, "below the bar the places off do not count"},
+      {{0, 0.35, 1, 1}, {0, 0.35, 1, 1}, false, "a tie keeps the earlier one"},
   };
   for (const Row& row : rows) EXPECT_EQ(judge.Better(row.r, row.b), row.better) << row.why;
 }
@@ -1191,6 +1323,7 @@ TEST(AttemptJudge, StopsWhenTheRimsAreHeldAtTheTargetOrOnlyFreeAttemptsAreLeft) 
   EXPECT_TRUE(judge.Done({0, 0.36, 0}, 0));            // held at the target
   EXPECT_FALSE(judge.Done({0, 0.34, 0}, 0));           // held below it: a later one may hold them higher
   EXPECT_FALSE(judge.Done({0, 0.60, 1}, 0));           // a node off
+  EXPECT_FALSE(judge.Done({0, 0.60, 0, 1}, 0));        // a turn cut
   EXPECT_TRUE(judge.Done({0, 0.60, 1}, first_free));   // the rest let every node go
   EXPECT_FALSE(judge.Done({1, 0.60, 1}, first_free));  // but not before one meets the bar
   EXPECT_TRUE(judge.Done({0, 0.31, 4}, n));            // none left
@@ -1219,6 +1352,20 @@ TEST(AttemptJudge, LocalPillowsAreMadeOnlyWhereTheAttemptsBeforeThemLeaveNodesOf
   {
     AttemptJudge judge(options, 0.35);
     EXPECT_TRUE(judge.Makes({2, 0.50, 0}, first_local));  // inverted: misses the bar
+  }
+  {
+    // Turns cut, no node let go: the local pillows go around the cut turns ...
+    AttemptJudge judge(options, 0.35);
+    EXPECT_TRUE(judge.Makes({0, 0.50, 0, 40}, first_local));
+  }
+  {
+    // ... unless they go only around the nodes let go: they would leave the turns cut.
+    FitOptions released_only;
+    released_only.local_pillows_at = LocalPillowsAt::kReleasedEdgeNodes;
+    AttemptJudge judge(released_only, 0.35);
+    EXPECT_FALSE(judge.Makes({0, 0.50, 0, 40}, first_local));
+    AttemptJudge with_a_node_off(released_only, 0.35);
+    EXPECT_TRUE(with_a_node_off.Makes({0, 0.50, 1, 40}, first_local));
   }
 }
 
