@@ -379,9 +379,7 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   std::optional<HexMesh> input;
   if (may_retry) input = mesh;
   Result<FitFigures> best = Fitter(mesh, model, solids, options, ctx).Run();
-  auto score = [](const FitFigures& f) {
-    return AttemptScore{f.inverted_after_fit, f.min_sj_after_fit, f.feature_nodes_released, f.feature_corners_cut};
-  };
+  auto score = [](const FitFigures& f) { return ScoreOf(f, f.inverted_after_fit, f.min_sj_after_fit); };
   AttemptJudge judge(options, options.retry_below);
   if (!best || !may_retry || judge.Done(score(*best), 0)) {
     if (best) best->attempts = 1;

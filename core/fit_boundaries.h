@@ -340,6 +340,12 @@ struct AttemptScore {
   std::uint64_t off() const { return released + cut; }
 };
 
+// The score of an attempt with this fit: its sharp-edge counts, and the hexes it is judged by
+// (those of the fitted mesh in FitBoundaries, of the improved one in GenerateMesh).
+inline AttemptScore ScoreOf(const FitFigures& fit, std::uint64_t inverted, double min_sj) {
+  return {inverted, min_sj, fit.feature_nodes_released, fit.feature_corners_cut};
+}
+
 // How the 3D method's attempts are chosen and when the retries stop (FitOptions::retries),
 // for FitBoundaries' own retries and GenerateMesh's (FitAttemptChoice). Holds a reference to
 // the options: they outlive it.

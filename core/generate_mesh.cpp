@@ -223,7 +223,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     // one runs, the one the judge would take next if it changed nothing runs ahead
     // (options.attempt_threads), so the attempts taken are those of taking them in turn.
     auto score = [](const FittedAndImproved& a) {
-      return AttemptScore{a.inverted, a.improve.min_sj_after, a.fit.feature_nodes_released, a.fit.feature_corners_cut};
+      return ScoreOf(a.fit, a.inverted, a.improve.min_sj_after);
     };
     const HexMesh input = std::move(mesh.value());  // read by the attempts run ahead
     FitOptions first_fit = options.fit;
