@@ -45,11 +45,14 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std:
   out << "  eps_g            " << Fmt("%.4f", r.eps_g()) << "   (geometric irregularity)\n";
   out << "  scaled Jacobian  min " << Fmt("%.4f", sj.min()) << "  mean " << Fmt("%.4f", sj.mean())
       << "  < 0: " << sj.below_0() << "  < 0.2: " << sj.below_0_2() << "  < 0.5: " << sj.below_0_5() << "\n";
-  if (r.has_improve() && r.improve().hexes_below_target_before() > 0) {
+  if (r.has_improve() && (r.improve().hexes_below_target_before() > 0 || r.improve().polished())) {
     const v1::ImproveStats& im = r.improve();
     out << "  improved         min " << Fmt("%.4f", im.min_sj_before()) << " as built; "
         << im.hexes_below_target_before() << " -> " << im.hexes_below_target_after() << " hexes below "
         << Fmt("%.2f", im.target_min_sj()) << " (" << im.nodes_moved() << " nodes moved)\n";
+    if (im.polished())
+      out << "  polished         min " << Fmt("%.4f", im.min_sj_before_polish()) << " -> "
+          << Fmt("%.4f", im.min_sj_after()) << " (towards " << Fmt("%.2f", im.polish_target()) << ")\n";
   }
   if (r.has_fit() && r.fit().solids() > 0) {
     const v1::FitStats& f = r.fit();

@@ -83,6 +83,11 @@ v1::QualityReport QualityToProto(const MeshResult& result, const std::string& na
   pi->set_hexes_below_target_after(U32(f.hexes_below_target_after));
   pi->set_nodes_moved(U32(f.nodes_moved));
   pi->set_surface_nodes(U32(f.surface_nodes));
+  if (f.polished) {
+    pi->set_polished(true);
+    pi->set_polish_target(f.polish_target);
+    pi->set_min_sj_before_polish(f.min_sj_before_polish);
+  }
 
   const FitFigures& fit = result.fit;
   v1::FitStats* pf = out.mutable_fit();

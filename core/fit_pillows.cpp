@@ -167,6 +167,18 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
     std::sort(l.begin(), l.end());
     l.erase(std::unique(l.begin(), l.end()), l.end());
   }
+  // A copy on a domain side (PlacePillowCopies keeps it there) stays on it: it goes to the
+  // solid's cut with the side's plane (or line) instead, since the patch's closest point is off
+  // the box and the side's faces would no longer close the mesh (a solid through the box).
+  const Box& dom = model_.domain.box;
+  std::map<std::uint32_t, NodeConstraint> on_box;
+  for (const auto& [v, sp] : fresh) {
+    NodeConstraint con;
+    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
+    for (int a = 0; a < 3; ++a)
+      if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
+    if (con.count > 0) on_box[v] = con;
+  }
   for (int sweep = 0; sweep <= kPillowSmoothingSweeps; ++sweep)
     for (const auto& [v, sp] : fresh) {
       Eigen::Vector3d target = Pos(mesh_.xyz, v);
@@ -175,7 +187,19 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
         for (std::uint32_t w : nbr[v]) mean += Pos(mesh_.xyz, w) / static_cast<double>(nbr[v].size());
         target += 0.5 * (mean - target);
       }
-      const Eigen::Vector3d q = ClosestOnPatch(sp.first, sp.second, target);
+      Eigen::Vector3d q = target;
+      if (const auto box = on_box.find(v); box == on_box.end()) {
+        q = ClosestOnPatch(sp.first, sp.second, target);
+      } else {
+        const NodeConstraint& con = box->second;
+        const SolidIndex& index = *SolidOf(sp.first)->index;
+        std::optional<SurfacePoint> on;
+        if (con.count == 1) on = index.ClosestInPlane(target, con.axis[0], con.coord[0]);
+        else if (con.count == 2) on = index.ClosestOnLine(target, con.axis[0], con.coord[0], con.axis[1], con.coord[1]);
+        if (!on) continue;  // a box corner, or no cut: it stays
+        q = on->point;
+        for (int k = 0; k < con.count; ++k) q[con.axis[k]] = con.coord[k];
+      }
       for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
     }
   for (const auto& [v, sp] : fresh) {
@@ -194,9 +218,15 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
       if (std::find(ps.begin(), ps.end(), r.patch) == ps.end()) ps.push_back(r.patch);
     }
   }
+  auto on_domain_side = [&dom](const Eigen::Vector3d& p) {
+    for (int a = 0; a < 3; ++a)
+      if (p[a] == dom.min[a] || p[a] == dom.max[a]) return true;
+    return false;
+  };
   for (auto& [v, sp] : border) {
     auto& [solid, ps] = sp;
     if (ps.size() != 2 || fresh.count(v)) continue;
+    if (on_domain_side(Pos(mesh_.xyz, v))) continue;  // the edge leaves the side: the node stays on it
     std::sort(ps.begin(), ps.end());
     const auto pr = projected_.find(v);
     if (pr == projected_.end() || pr->second != solid) continue;

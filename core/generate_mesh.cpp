@@ -167,7 +167,11 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                     std::to_string(out.fit.padding_hexes) + " padding hexes, min scaled Jacobian " +
                                     Fixed(out.fit.min_sj_after_fit));
     SurfaceSlides slides = surface_slides(out.fit);
-    auto improved = ImproveQuality(m, options.improve, ctx, &slides);
+    // To the target first; the polish last, on the mesh as restored (polished before, the
+    // restoring would start from other positions and put back other nodes).
+    ImproveOptions to_target = options.improve;
+    to_target.polish = Polish::kOff;
+    auto improved = ImproveQuality(m, to_target, ctx, &slides);
     if (!improved) return improved.error();
     out.improve = improved.value();
     if (options.restore_features == RestoreFeatures::kAfterImprove && !out.fit.released_nodes.empty()) {
@@ -175,7 +179,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       // then keeps the hexes at the bar.
       RestoreOptions ro;
       ro.bar = fit.retry_below;
-      ro.improve = options.improve;
+      ro.improve = to_target;
       auto r = RestoreFeatureNodes(m, out.fit.released_nodes, ro, ctx, &slides);
       if (!r) return r.error();
       out.restore = *r;
@@ -195,6 +199,12 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                     std::to_string(out.restore.tried) + " nodes back on their sharp edges (" +
                                     std::to_string(out.restore.rounds) + " rounds)");
     }
+    // The polish's curved surfaces are the 3D method's only: on the 2.5D method's walls it
+    // would cost more than it gives (ImproveOptions::polish).
+    auto polished = PolishQuality(m, options.improve, out.improve, ctx,
+                                  UsesGeneralMethod(recognition.solids) ? &slides : nullptr);
+    if (!polished) return polished.error();
+    out.improve = polished.value();
     if (judge_improved) {
       const std::vector<double> sj = ScaledJacobians(m);
       out.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
@@ -322,7 +332,10 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                 Fixed(improved.min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +
                                 " " + std::to_string(improved.hexes_below_target_before) + " -> " +
                                 std::to_string(improved.hexes_below_target_after) + ", " +
-                                std::to_string(improved.nodes_moved) + " nodes moved");
+                                std::to_string(improved.nodes_moved) + " nodes moved" +
+                                (improved.polished ? ", polished towards " + Fixed(improved.polish_target) + " from min " +
+                                                         Fixed(improved.min_sj_before_polish)
+                                                   : std::string()));
   if (ctx.cancelled()) return Cancelled("cancelled before measuring quality");
   ctx.report("quality", 0.0, "measuring");
   MeshResult out;

@@ -103,16 +103,19 @@ std::array<Affected, 4> AffectedCorners(int c) {
 
 class NodeOptimizer {
  public:
-  NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target, Ascent ascent, const SurfaceSlides* slides)
-      : mesh_(mesh), nb_(nb), target_(target), level_(target), ascent_(ascent), slides_(slides), cur_(nb.sj0) {
+  // `keep` (<= target): hexes at or above it before the stage stay there too (the polish run's
+  // first target; -2: none).
+  NodeOptimizer(HexMesh& mesh, const Neighbourhood& nb, double target, double keep, Ascent ascent,
+                const SurfaceSlides* slides)
+      : mesh_(mesh), nb_(nb), target_(target), keep_(keep), level_(target), ascent_(ascent), slides_(slides), cur_(nb.sj0) {
     for (int c = 0; c < 8; ++c) affected_[c] = AffectedCorners(c);
   }
 
   struct Eval {
     double min = 1.0;   // min scaled Jacobian of the incident hexes
     double soft = 1.0;  // soft-min of the corner values that depend on the node
-    // No hex that was >= the target before the stage, or is >= the current level before this
-    // move, falls below it; and no hex that is not inverted becomes inverted (the soft-min
+    // No hex that was >= the target (or the kept floor) before the stage, or is >= the current
+    // level before this move, falls below it; and no hex that is not inverted becomes inverted (the soft-min
     // trades worst hexes against each other, so without this the count of inverted ones
     // could grow while the minimum rises).
     bool keeps_target = true;
@@ -383,11 +386,12 @@ class NodeOptimizer {
   };
 
   // The scaled Jacobian a move must not take the hex below (Eval::keeps_target): the target
-  // for a hex that was at or above it before the stage, the level for one at or above it
-  // before this move; -2 (none) otherwise. (A hex not inverted must also stay so.)
+  // (or the kept floor) for a hex that was at or above it before the stage, the level for one
+  // at or above it before this move; -2 (none) otherwise. (A hex not inverted must also stay so.)
   double HeldFloor(const Local& l) const {
     double floor = -2.0;
     if (l.sj0 >= target_) floor = target_;
+    else if (l.sj0 >= keep_) floor = keep_;
     if (l.sj_now >= level_) floor = std::max(floor, level_);
     return floor;
   }
@@ -432,6 +436,7 @@ class NodeOptimizer {
   HexMesh& mesh_;
   const Neighbourhood& nb_;
   double target_;
+  double keep_;
   double level_;
   Ascent ascent_;
   const SurfaceSlides* slides_;
@@ -443,9 +448,12 @@ class NodeOptimizer {
   std::vector<Eigen::Vector3d> active_;  // ActiveSetDirection's gradients
 };
 
-// One run of the stage; `slides` null: the curved surfaces' nodes stay put.
+// One run of the stage; `slides` null: the curved surfaces' nodes stay put. `keep`: hexes at or
+// above it stay there as well (the polish keeps the first target; -2: none); `below_keep`, when
+// given, gets the hexes below it at the end (only hexes below the target can be below it).
 Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
-                                   const SurfaceSlides* slides) {
+                                   const SurfaceSlides* slides, double keep = -2.0,
+                                   std::uint64_t* below_keep = nullptr) {
   const auto t0 = std::chrono::steady_clock::now();
   ImproveFigures fig;
   fig.target_min_sj = options.target_min_sj;
@@ -623,7 +631,7 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
   // hexes get room before the many near the target are held at it. Within a level: sweeps
   // over the active nodes whose local minimum is below the level, worst first; a node is
   // active in a level's first sweep and again after a node sharing a hex with it moved.
-  NodeOptimizer opt(mesh, nb, target, options.ascent, slides);
+  NodeOptimizer opt(mesh, nb, target, keep, options.ascent, slides);
   std::vector<double> levels;
   for (double l = (std::floor(fig.min_sj_before / kLevelStep) + 1) * kLevelStep; l < target - 1e-9; l += kLevelStep)
     levels.push_back(l);
@@ -686,7 +694,7 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
   // such a block (the others did not change and were at or above it).
   std::vector<char> dirty(block_min.size(), 0);
   for (std::uint32_t h : nb.hexes) dirty[h / kBlock] = 1;
-  std::uint64_t below = 0;
+  std::uint64_t below = 0, below_kept = 0;
   for (std::size_t b = 0; b < dirty.size(); ++b) {
     if (!dirty[b]) continue;
     if ((b & 0xff) == 0 && ctx.cancelled()) return cancelled();
@@ -695,27 +703,29 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
       const double sj = HexSj(mesh, h);
       m = std::min(m, sj);
       below += sj < target;
+      below_kept += sj < keep;
     }
     block_min[b] = m;
   }
   fig.hexes_below_target_after = below;
+  if (below_keep != nullptr) *below_keep = below_kept;
   fig.min_sj_after = *std::min_element(block_min.begin(), block_min.end());
   ctx.report("improve", 1.0, "done");
   return finish();
 }
 
-}  // namespace
-
-Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
-                                      const SurfaceSlides* slides) {
-  const bool usable = slides != nullptr && !slides->nodes.empty() && slides->project;
-  if (!usable || options.curved_nodes == CurvedNodes::kFixed) return ImproveOnce(mesh, options, ctx, nullptr);
-  if (options.curved_nodes == CurvedNodes::kSlideOnSurface) return ImproveOnce(mesh, options, ctx, slides);
+// The stage to options' target, with the curved surfaces' nodes as options.curved_nodes says
+// (`slides` usable or null); `keep` and `below_keep` as ImproveOnce's.
+Result<ImproveFigures> ImproveToTarget(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
+                                       const SurfaceSlides* slides, double keep, std::uint64_t* below_keep) {
+  if (slides == nullptr || options.curved_nodes == CurvedNodes::kFixed)
+    return ImproveOnce(mesh, options, ctx, nullptr, keep, below_keep);
+  if (options.curved_nodes == CurvedNodes::kSlideOnSurface) return ImproveOnce(mesh, options, ctx, slides, keep, below_keep);
   // kSlideWherePoor: with them fixed first, then, where hexes stay below the target, again
   // with them sliding. Each run never lowers the minimum, so neither does the pair.
-  auto first = ImproveOnce(mesh, options, ctx, nullptr);
+  auto first = ImproveOnce(mesh, options, ctx, nullptr, keep, below_keep);
   if (!first || first->hexes_below_target_after == 0) return first;
-  auto second = ImproveOnce(mesh, options, ctx, slides);
+  auto second = ImproveOnce(mesh, options, ctx, slides, keep, below_keep);
   if (!second) return second;
   ImproveFigures fig = *first;
   fig.min_sj_after = second->min_sj_after;
@@ -725,6 +735,60 @@ Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& optio
   fig.sweeps += second->sweeps;
   fig.seconds += second->seconds;
   return fig;
+}
+
+}  // namespace
+
+namespace {
+
+Status CheckPolishTarget(const ImproveOptions& options) {
+  if (!(options.polish_target > -1.0 && options.polish_target <= 1.0))
+    return InvalidArgument("improve: polish_target (" + std::to_string(options.polish_target) + ") must be in (-1, 1]");
+  return Status();
+}
+
+}  // namespace
+
+Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& options, const ImproveFigures& so_far,
+                                     const RunContext& ctx, const SurfaceSlides* slides) {
+  if (Status s = CheckPolishTarget(options); !s) return s.error();
+  const bool usable = slides != nullptr && !slides->nodes.empty() && slides->project;
+  const bool polish = options.mode != ImproveMode::kOff && options.max_sweeps > 0 &&
+                      options.polish_target > options.target_min_sj && so_far.min_sj_after < options.polish_target &&
+                      so_far.min_sj_after > 0.0 &&
+                      (options.polish == Polish::kAlways || (options.polish == Polish::kWithCurvedSurfaces && usable));
+  if (!polish) return so_far;
+  // The same stage to polish_target, holding every hex at or above the first target there
+  // (ImproveOnce's `keep`), so the count below it cannot grow. Every hex below the first
+  // target is below polish_target, so the run recounts them all (none: it found none below
+  // polish_target, hence none below the first target either).
+  ImproveOptions po = options;
+  po.target_min_sj = options.polish_target;
+  std::uint64_t below_target = 0;
+  ctx.note(LogLevel::kDebug, "improve: polish to " + std::to_string(po.target_min_sj) + " from min " +
+                                 std::to_string(so_far.min_sj_after));
+  auto polished = ImproveToTarget(mesh, po, ctx, usable ? slides : nullptr, options.target_min_sj, &below_target);
+  if (!polished) return polished.error();
+  ImproveFigures out = so_far;
+  out.polished = true;
+  out.polish_target = options.polish_target;
+  out.min_sj_before_polish = so_far.min_sj_after;
+  out.min_sj_after = polished->min_sj_after;
+  out.hexes_below_target_after = below_target;
+  out.hexes_below_polish_target_after = polished->hexes_below_target_after;
+  out.nodes_moved += polished->nodes_moved;  // (the node classes are the first run's)
+  out.sweeps += polished->sweeps;
+  out.seconds += polished->seconds;
+  return out;
+}
+
+Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
+                                      const SurfaceSlides* slides) {
+  if (Status s = CheckPolishTarget(options); !s) return s.error();
+  const bool usable = slides != nullptr && !slides->nodes.empty() && slides->project;
+  auto fig = ImproveToTarget(mesh, options, ctx, usable ? slides : nullptr, -2.0, nullptr);
+  if (!fig) return fig;
+  return PolishQuality(mesh, options, *fig, ctx, slides);
 }
 
 }  // namespace hexmesh

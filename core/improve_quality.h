@@ -16,8 +16,10 @@
 // (and it or the smoothed minimum rises), no hex that was at or above the target falls
 // below it, and no hex that is not inverted becomes inverted: the mesh minimum never
 // decreases, and neither the count below the target nor the count of inverted hexes grows.
-// The worst hexes are raised first, in levels of 0.05 up to the target. Memory: a byte per
-// node plus the neighbourhood's own incidence. Deterministic (sequential sweeps).
+// The worst hexes are raised first, in levels of 0.05 up to the target. Then, on meshes with
+// fitted curved surfaces, the polish (ImproveOptions::polish) runs the same once more towards
+// 0.5, holding every hex at or above the first target there. Memory: a byte per node plus the
+// neighbourhood's own incidence. Deterministic (sequential sweeps).
 #pragma once
 
 #include <Eigen/Core>
@@ -76,6 +78,24 @@ enum class CurvedNodes {
   kSlideWherePoor,
 };
 
+// Whether the stage goes on past target_min_sj to ImproveOptions::polish_target. The 3D
+// method's padding and pillow hexes stop the ascent at the target: hexes raised just to it hold
+// their neighbours' nodes, so the worst of them stay a little above the fit's bar (the 117
+// tilted cylinders of bench/fit3d_speed.py: 22 below 0.35, worst 0.301). With the target
+// raised to 0.5 for a second run, those hexes are worked on too and the worst rise (one of
+// them 0.301 -> 0.409, at 0.4 s more of a 17 s run). Elsewhere the same run costs more than it
+// gives: the e-core example 15.6 s on a 4.0 s run, the plate with a hole 1.0 s on 0.33 s (their
+// hexes below 0.5 are the many stretched templates), TEAM 7 from primitives (the 2.5D
+// method's walls) 0.450 -> 0.500 but bench/fit_bench.sh's ratio 1.75x -> 2.66x of the issue's
+// 3x. Hence the default.
+enum class Polish {
+  kOff,
+  // Only when the stage is given curved surfaces to slide on (a non-empty SurfaceSlides;
+  // GenerateMesh gives them to the polish for the 3D method's fits only) (default).
+  kWithCurvedSurfaces,
+  kAlways,
+};
+
 struct ImproveOptions {
   ImproveMode mode = ImproveMode::kBadElements;
   // Hexes with a scaled Jacobian below it are worked on (their nodes are moved). The work grows
@@ -96,6 +116,15 @@ struct ImproveOptions {
   int steps_per_visit = 1;
   Ascent ascent = Ascent::kSoftMinAndActiveSet;
   CurvedNodes curved_nodes = CurvedNodes::kSlideWherePoor;
+  // After the target, the stage runs once more with this as its target (the curved surfaces'
+  // nodes as curved_nodes says) when `polish` applies, the minimum is below it and no hex is
+  // left inverted (the first run went through every level up to its target and left them:
+  // the fit's tangled attempts would take ten levels more each, for nothing). The guarantees hold for
+  // both runs: the minimum never decreases, no hex becomes inverted, and no hex at or above
+  // target_min_sj after the first run falls below it. Scaled Jacobian, (target_min_sj, 1];
+  // at or below target_min_sj: no polish. Default 0.5 (the aim).
+  double polish_target = 0.5;
+  Polish polish = Polish::kWithCurvedSurfaces;
 };
 
 struct ImproveFigures {
@@ -112,13 +141,31 @@ struct ImproveFigures {
   std::uint64_t hexes_touched = 0;   // hexes incident to a work node (the only ones that can change)
   int sweeps = 0;
   double seconds = 0.0;
+  // The polish (ImproveOptions::polish): whether it ran, and the minimum it started from (the
+  // first run's) and the hexes still below polish_target at its end (min_sj_after and
+  // hexes_below_target_after are the final ones, counted against target_min_sj).
+  bool polished = false;
+  double polish_target = 0.0;  // the options' polish_target when it ran
+  double min_sj_before_polish = 0.0;
+  std::uint64_t hexes_below_polish_target_after = 0;
 };
 
 // Improves `mesh` in place. Never fails on a valid mesh; returns kInvalidArgument for bad
 // options and kCancelled when ctx's cancel flag is raised (then the mesh is still valid, every
-// move made so far having been accepted, but only partly improved). With mode kOff or when no
-// hex is below the target, the mesh is left bit-identical.
+// move made so far having been accepted, but only partly improved), and kInvalidArgument for
+// a polish_target outside (-1, 1]. With mode kOff, or when no hex is below the target and the
+// polish does not apply (ImproveOptions::polish) or no hex is below its target, the mesh is
+// left bit-identical.
 Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
                                       const SurfaceSlides* slides = nullptr);
+
+// The polish alone (ImproveQuality runs it last): `so_far` are the figures of the mesh as it is
+// now (its min_sj_after and hexes_below_target_after must be the mesh's). Returns them with the
+// polish's (polished, min_sj_before_polish, the final minimum and counts), or unchanged when it
+// does not apply (ImproveOptions::polish; the mesh is then untouched). For callers that change
+// the mesh between the two (GenerateMesh puts the fit's released nodes back first). Errors as
+// ImproveQuality's.
+Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& options, const ImproveFigures& so_far,
+                                     const RunContext& ctx, const SurfaceSlides* slides = nullptr);
 
 }  // namespace hexmesh

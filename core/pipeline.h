@@ -194,8 +194,9 @@ enum class FitAttemptChoice {
   // FitBoundaries' own choice, by the fitted mesh before the improvement stage (the choice
   // made before 2026-12-21; the kept attempt is then improved and restored as below).
   kByFittedMesh,
-  // Each attempt is improved (ImproveQuality) and its released rim nodes put back
-  // (RestoreFeatureNodes, with restore_features kAfterImprove) before it is judged, by the same
+  // Each attempt is improved (ImproveQuality, to the target), its released rim nodes put back
+  // (RestoreFeatureNodes, with restore_features kAfterImprove) and then polished
+  // (PolishQuality, ImproveOptions::polish) before it is judged, by the same
   // order as FitBoundaries' (fewest inverted hexes, then reaching FitOptions::retry_below, then
   // the fewest places off the sharp edges: edge nodes off and staircase turns cut, then the
   // highest minimum). The retries stop at the first that reaches

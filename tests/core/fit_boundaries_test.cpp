@@ -374,6 +374,7 @@ TEST(FitBoundaries, TheCornersOfAnExtrusionsOutlineAreKept) {
   // (its first fit, improved with the active set too, ends at 0.347 and is kept).
   GenerateOptions soft_min_only;
   soft_min_only.improve.ascent = Ascent::kSoftMin;
+  soft_min_only.improve.polish = Polish::kOff;  // the polish would take the first fit past the bar
   for (const Run& k : {Run{it->model(), it->exact_volume, false, {}}, Run{triangle, tri_area * 16, true, soft_min_only},
                        Run{triangle, tri_area * 16, false, {}}}) {
     const Prism& p = std::get<Prism>(k.m.bodies[0].shape);
@@ -435,7 +436,9 @@ TEST(FitBoundaries, BadSurfacesAreRejectedNamingTheBody) {
 // An octahedron (sharp edges: the 3D method's feature snapping) that the domain box cuts: the
 // nodes on the box stay on it (every face used once lies on the box, and gets a quad), and the
 // clipped body's volume is not claimed as known.
-TEST(FitBoundaries, ASharpSolidCutByTheDomainKeepsTheBoxAndMakesNoVolumeClaim) {
+// An octahedron centred on the domain side x = 16 (one vertex on the side, its cut with the
+// side a square).
+Model OctahedronThroughTheDomain() {
   Model m = Domain(-16, 16, 2);
   SurfaceSolid s;
   s.source = "inline octahedron";
@@ -447,6 +450,11 @@ TEST(FitBoundaries, ASharpSolidCutByTheDomainKeepsTheBoxAndMakesNoVolumeClaim) {
   const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
   for (const auto& t : tri) s.surface.add_triangle(t[0], t[1], t[2]);
   m.bodies.push_back({"iron", 2, s});
+  return m;
+}
+
+TEST(FitBoundaries, ASharpSolidCutByTheDomainKeepsTheBoxAndMakesNoVolumeClaim) {
+  const Model m = OctahedronThroughTheDomain();
   const auto out = GenerateMesh(m, {}, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_EQ(testing::CheckConformity(out->mesh, m.domain.box), "");
@@ -861,6 +869,76 @@ TEST(FitBoundaries, ATiltedCylindersRimsRunAlongMeshEdgesWhereAttemptsWithoutPil
   EXPECT_EQ(Inverted(out->mesh, &worst), 0u) << "worst " << worst;
   EXPECT_GE(worst, 0.3);
   EXPECT_LE(FarthestInterfaceNode(out->mesh, c), 0.01);
+}
+
+// The pillows' copies on a domain side stay on it, on the solid's cut with the side, and the
+// border's nodes there are not moved along a sharp edge that leaves the side: every attempt
+// with pillows (patch-wide and local) keeps the octahedron through the side conforming.
+// (Before 2026-12-21 the copies went to the patch's closest point, off the side, and a local
+// pillows' attempt left 32 faces used once inside the domain.)
+TEST(FitBoundaries, PillowsOnASolidThroughTheDomainKeepItsSideClosed) {
+  const Model m = OctahedronThroughTheDomain();
+  const auto rec = RecognizeShapes(m, {}, {});
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  const auto plan = PlanRefinement(m, *rec, {}, 0, {});
+  ASSERT_TRUE(plan.ok()) << plan.error().message;
+  const auto built = BuildMesh(m, *plan, {});
+  ASSERT_TRUE(built.ok()) << built.error().message;
+  const FitOptions defaults;
+  std::vector<FitAttempt> tried = {{}};  // the first attempt: patch-wide pillows
+  for (const FitAttempt& a : defaults.retries)
+    if (a.patch_pillows == PatchPillows::kAtReleasedEdgeNodes) tried.push_back(a);
+  ASSERT_GT(tried.size(), 3u);
+  for (std::size_t i = 0; i < tried.size(); ++i) {
+    SCOPED_TRACE("attempt setting " + std::to_string(i));
+    HexMesh mesh = *built;
+    const auto fit = FitBoundaries(mesh, m, rec->solids, WithAttempt(defaults, tried[i]), {});
+    ASSERT_TRUE(fit.ok()) << fit.error().message;
+    EXPECT_EQ(testing::CheckConformity(mesh, m.domain.box), "");
+  }
+}
+
+// The improvement stage's polish (ImproveOptions::polish) on a tilted cylinder: the fit's
+// attempts stop the ascent near the bar (its pillow hexes raised just to the target hold
+// their neighbours), and the second run towards 0.5 raises the worst of them. Checked against
+// the same run without it: higher, from the minimum the first run ends at (the report's,
+// recounted here), with the rims still held and fewer attempts (each is judged polished, so
+// an earlier one reaches the target holding the rims).
+TEST(FitBoundaries, ThePolishRaisesATiltedCylindersWorstHexesAndTakesFewerAttempts) {
+  const Cylinder c = CaseFivesCylinder();
+  const Model m = CaseFivesModel(c);
+  GenerateOptions unpolished;
+  unpolished.improve.polish = Polish::kOff;
+  const auto plain = GenerateMesh(m, unpolished, {});
+  const auto out = GenerateMesh(m, {}, {});
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  double worst_plain = 1.0, worst = 1.0;
+  EXPECT_EQ(Inverted(plain->mesh, &worst_plain), 0u);
+  EXPECT_EQ(Inverted(out->mesh, &worst), 0u);
+  EXPECT_FALSE(plain->improve.polished);
+  EXPECT_TRUE(out->improve.polished);
+  EXPECT_NEAR(out->improve.min_sj_after, worst, 1e-12);
+  EXPECT_LT(out->improve.min_sj_before_polish, worst);
+  EXPECT_GT(worst, worst_plain + 0.02) << "polished " << worst << ", not " << worst_plain;
+  EXPECT_GE(worst, 0.35);
+  EXPECT_LT(out->fit.attempts, plain->fit.attempts);
+  // The rims: held all around, each one loop of hex edges.
+  EXPECT_EQ(out->fit.feature_corners_cut + out->fit.feature_nodes_released, 0u);
+  for (const double t : {0.0, c.axis.norm()}) {
+    const RimAlongEdges rim = FollowRim(out->mesh, c, t);
+    EXPECT_GT(rim.nodes, 20u) << "rim " << t;
+    EXPECT_EQ(rim.pieces, 1u) << "rim " << t;
+  }
+  // The geometry: conforming, the interface on the surface, the iron's volume as close as
+  // without the polish (the surface nodes slide along the chords' surface: second order; this
+  // small cylinder's cells, 1.5 at radius 5, keep it about 1 % off either way).
+  EXPECT_EQ(testing::CheckConformity(out->mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(out->mesh, c), 0.01);
+  const double exact = M_PI * c.radius * c.radius * c.axis.norm();
+  const double error = std::abs(testing::MeshMaterialVolumes(out->mesh).at(2) - exact) / exact;
+  const double plain_error = std::abs(testing::MeshMaterialVolumes(plain->mesh).at(2) - exact) / exact;
+  EXPECT_LE(error, plain_error + 0.001) << "polished " << error << ", not " << plain_error;
 }
 
 // The README's tilted cylinder. Without the pillows around its patches (PatchPillows::kNone)

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -223,6 +224,69 @@ TEST(ImproveQuality, AGoodMeshAndModeOffAreLeftBitIdentical) {
   EXPECT_EQ(stretched.xyz, stretched0.xyz);
 }
 
+// The polish (ImproveOptions::polish): after the target, the stage works towards polish_target.
+// Checked against the same stage without it (the first run is the same, so its minimum is the
+// one the polish starts from) and by recounting the scaled Jacobians.
+TEST(ImproveQuality, ThePolishRaisesTheMinimumAndKeepsTheFirstTarget) {
+  for (const StretchedCase& c : StretchedCases()) {
+    if (std::string(c.name).rfind("e-core", 0) == 0) continue;  // the costly one; the others suffice
+    SCOPED_TRACE(c.name);
+    const HexMesh built = Built(c.model);
+    const std::vector<double> sj0 = ScaledJacobians(built);
+    ImproveOptions plain, polish;
+    plain.polish = Polish::kOff;
+    polish.polish = Polish::kAlways;
+    HexMesh a = built, b = built;
+    const auto fa = ImproveQuality(a, plain, {});
+    const auto fb = ImproveQuality(b, polish, {});
+    ASSERT_TRUE(fa.ok() && fb.ok());
+    const std::vector<double> sja = ScaledJacobians(a), sjb = ScaledJacobians(b);
+    ASSERT_LT(Min(sja), polish.polish_target) << "the case must leave room for the polish";
+    ASSERT_GT(Min(sja), 0.0);
+
+    EXPECT_FALSE(fa->polished);
+    EXPECT_TRUE(fb->polished);
+    EXPECT_EQ(fb->min_sj_before_polish, fa->min_sj_after);
+    EXPECT_NEAR(fb->min_sj_after, Min(sjb), 1e-12);
+    EXPECT_EQ(fb->hexes_below_target_after, Below(sjb, polish.target_min_sj));
+    EXPECT_EQ(fb->hexes_below_polish_target_after, Below(sjb, polish.polish_target));
+    EXPECT_GE(fb->nodes_moved, fa->nodes_moved);
+
+    // Higher, and at least as good at both targets; no hex at the first target as built falls
+    // below it, and none is inverted.
+    EXPECT_GT(Min(sjb), Min(sja) + 0.01);
+    EXPECT_LE(Below(sjb, polish.target_min_sj), Below(sja, polish.target_min_sj));
+    EXPECT_LT(Below(sjb, polish.polish_target), Below(sja, polish.polish_target));
+    for (std::size_t h = 0; h < sjb.size(); ++h) {
+      if (sj0[h] >= polish.target_min_sj) {
+        ASSERT_GE(sjb[h], polish.target_min_sj) << "hex " << h;
+      }
+      if (sja[h] >= polish.target_min_sj) {
+        ASSERT_GE(sjb[h], polish.target_min_sj) << "hex " << h << ": at the target after the first run";
+      }
+      ASSERT_GT(sjb[h], 0.0) << "hex " << h;
+    }
+    // The geometry stays as the first run keeps it.
+    ExpectSameConnectivity(b, built);
+    EXPECT_EQ(testing::CheckConformity(b, c.model.domain.box), "");
+    ExpectExactVolumes(c.model, b);
+
+    // By default it is for the fitted solids' curved surfaces: without them, no polish, the
+    // mesh as without it; and a polish target at or below the target is none.
+    HexMesh d = built, e = built;
+    const auto fd = ImproveQuality(d, {}, {});
+    ASSERT_TRUE(fd.ok());
+    EXPECT_FALSE(fd->polished);
+    EXPECT_EQ(d.xyz, a.xyz);
+    ImproveOptions low = polish;
+    low.polish_target = low.target_min_sj;
+    const auto fe = ImproveQuality(e, low, {});
+    ASSERT_TRUE(fe.ok());
+    EXPECT_FALSE(fe->polished);
+    EXPECT_EQ(e.xyz, a.xyz);
+  }
+}
+
 TEST(ImproveQuality, IsDeterministic) {
   const Model m = StretchedCases()[2].model;
   HexMesh a = Built(m), b = Built(m);
@@ -267,13 +331,17 @@ TEST(ImproveQuality, RejectsBadOptions) {
     const char* name;
     ImproveOptions options;
   };
-  ImproveOptions nan_target, big_target, sweeps, steps;
+  ImproveOptions nan_target, big_target, sweeps, steps, nan_polish, big_polish;
   nan_target.target_min_sj = std::nan("");
   big_target.target_min_sj = 1.5;
   sweeps.max_sweeps = -1;
   steps.steps_per_visit = 0;
+  nan_polish.polish_target = std::nan("");
+  big_polish.polish_target = 1.5;
+  big_polish.polish = Polish::kAlways;
   for (const Case& c : {Case{"NaN target", nan_target}, Case{"target above 1", big_target},
-                        Case{"negative sweeps", sweeps}, Case{"zero steps", steps}}) {
+                        Case{"negative sweeps", sweeps}, Case{"zero steps", steps},
+                        Case{"NaN polish target", nan_polish}, Case{"polish target above 1", big_polish}}) {
     const auto fig = ImproveQuality(mesh, c.options, {});
     ASSERT_FALSE(fig.ok()) << c.name;
     EXPECT_EQ(fig.error().code, ErrorCode::kInvalidArgument) << c.name;
@@ -371,6 +439,7 @@ TEST(ImproveQuality, TheActiveSetClimbsWhereTheSoftMinStalls) {
   for (int i = 0; i < 2; ++i) {
     GenerateOptions o;
     o.improve.ascent = ascents[i];
+    o.improve.polish = Polish::kOff;  // the ascent to the target alone (the polish climbs on)
     const auto r = GenerateMesh(m, o, {});
     ASSERT_TRUE(r.ok()) << r.error().message;
     // Recomputed here, not read from the report.
