@@ -168,8 +168,10 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
     l.erase(std::unique(l.begin(), l.end()), l.end());
   }
   // A copy on a domain side (PlacePillowCopies keeps it there) stays on it: it goes to the
-  // solid's cut with the side's plane (or line) instead, since the patch's closest point is off
-  // the box and the side's faces would no longer close the mesh (a solid through the box).
+  // solid's cut with the side's plane instead, since the patch's closest point is off the box
+  // and the side's faces would no longer close the mesh (a solid through the box). On a box
+  // edge or corner it stays where PlacePillowCopies put it: the edge's piercing point is its
+  // original's place, and a copy there would make a hex of zero width.
   const Box& dom = model_.domain.box;
   std::map<std::uint32_t, NodeConstraint> on_box;
   for (const auto& [v, sp] : fresh) {
@@ -193,10 +195,9 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
       } else {
         const NodeConstraint& con = box->second;
         const SolidIndex& index = *SolidOf(sp.first)->index;
-        std::optional<SurfacePoint> on;
-        if (con.count == 1) on = index.ClosestInPlane(target, con.axis[0], con.coord[0]);
-        else if (con.count == 2) on = index.ClosestOnLine(target, con.axis[0], con.coord[0], con.axis[1], con.coord[1]);
-        if (!on) continue;  // a box corner, or no cut: it stays
+        if (con.count > 1) continue;
+        const std::optional<SurfacePoint> on = index.ClosestInPlane(target, con.axis[0], con.coord[0]);
+        if (!on) continue;  // no cut: it stays
         q = on->point;
         for (int k = 0; k < con.count; ++k) q[con.axis[k]] = con.coord[k];
       }

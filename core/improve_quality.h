@@ -16,9 +16,9 @@
 // (and it or the smoothed minimum rises), no hex that was at or above the target falls
 // below it, and no hex that is not inverted becomes inverted: the mesh minimum never
 // decreases, and neither the count below the target nor the count of inverted hexes grows.
-// The worst hexes are raised first, in levels of 0.05 up to the target. Then, on meshes with
-// fitted curved surfaces, the polish (ImproveOptions::polish) runs the same once more towards
-// 0.5, holding every hex at or above the first target there. Memory: a byte per node plus the
+// The worst hexes are raised first, in levels of 0.05 up to the target. Then, when given fitted
+// surfaces to slide on (GenerateMesh: the 3D method's), the polish (ImproveOptions::polish)
+// runs the same once more towards 0.5, holding every hex at or above the first target there. Memory: a byte per node plus the
 // neighbourhood's own incidence. Deterministic (sequential sweeps).
 #pragma once
 
@@ -90,8 +90,9 @@ enum class CurvedNodes {
 // 3x. Hence the default.
 enum class Polish {
   kOff,
-  // Only when the stage is given curved surfaces to slide on (a non-empty SurfaceSlides;
-  // GenerateMesh gives them to the polish for the 3D method's fits only) (default).
+  // Only when the stage is given fitted surfaces to slide on (a non-empty SurfaceSlides with
+  // `project`, whatever curved_nodes says; GenerateMesh gives them to the polish for models
+  // the 3D method fits only) (default).
   kWithCurvedSurfaces,
   kAlways,
 };

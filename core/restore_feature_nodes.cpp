@@ -34,6 +34,10 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
   };
   if (released.empty()) return finish();
   const double floor = std::min(options.bar, fig.min_sj_before);
+  // The rounds run the stage to its target only; a polish is the caller's, once, afterwards
+  // (PolishQuality): polishing each round would cost ten levels a round for a check at the bar.
+  ImproveOptions to_target = options.improve;
+  to_target.polish = Polish::kOff;
   // Which released nodes each hex has: per node its index into `released` (none: kNone).
   constexpr std::uint32_t kNone = 0xffffffffu;
   std::vector<std::uint32_t> index_of(mesh.node_count(), kNone);
@@ -59,7 +63,7 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
       if (set[i])
         for (int a = 0; a < 3; ++a) mesh.xyz[3 * released[i].node + a] = released[i].on_edge[a];
     ++fig.rounds;
-    auto improved = ImproveQuality(mesh, options.improve, ctx, slides);
+    auto improved = ImproveQuality(mesh, to_target, ctx, slides);
     if (!improved) {
       mesh.xyz = saved;
       return improved.error();

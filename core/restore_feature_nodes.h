@@ -30,7 +30,7 @@ struct RestoreOptions {
   int max_rounds = 4;
   // Then the nodes still released, one at a time from the mesh as kept, at most this many.
   int max_single = 16;
-  ImproveOptions improve;  // the improvement stage run after each restoring
+  ImproveOptions improve;  // the improvement stage run after each restoring (to its target: no polish)
 };
 
 struct RestoreFigures {

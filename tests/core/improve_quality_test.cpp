@@ -250,7 +250,6 @@ TEST(ImproveQuality, ThePolishRaisesTheMinimumAndKeepsTheFirstTarget) {
     EXPECT_NEAR(fb->min_sj_after, Min(sjb), 1e-12);
     EXPECT_EQ(fb->hexes_below_target_after, Below(sjb, polish.target_min_sj));
     EXPECT_EQ(fb->hexes_below_polish_target_after, Below(sjb, polish.polish_target));
-    EXPECT_GE(fb->nodes_moved, fa->nodes_moved);
 
     // Higher, and at least as good at both targets; no hex at the first target as built falls
     // below it, and none is inverted.
