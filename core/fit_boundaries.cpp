@@ -145,11 +145,7 @@ double Fitter::LocalSize(std::uint32_t v) {
 
 NodeConstraint Fitter::Constraints(const Incidence& inc, std::uint32_t v, bool* solid_faces_in_one_plane,
                                    bool with_solid_planes) const {
-  NodeConstraint con;
-  const Box& dom = model_.domain.box;
-  const Eigen::Vector3d p = Pos(mesh_.xyz, v);
-  for (int a = 0; a < 3; ++a)
-    if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
+  NodeConstraint con = OnDomainSides(model_.domain.box, Pos(mesh_.xyz, v));
   bool in_plane = true;
   int plane_axis = -1, solid_faces = 0;
   for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it) {

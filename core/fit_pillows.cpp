@@ -174,13 +174,8 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
   // original's place, and a copy there would make a hex of zero width.
   const Box& dom = model_.domain.box;
   std::map<std::uint32_t, NodeConstraint> on_box;
-  for (const auto& [v, sp] : fresh) {
-    NodeConstraint con;
-    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
-    for (int a = 0; a < 3; ++a)
-      if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
-    if (con.count > 0) on_box[v] = con;
-  }
+  for (const auto& [v, sp] : fresh)
+    if (const NodeConstraint con = OnDomainSides(dom, Pos(mesh_.xyz, v)); con.count > 0) on_box[v] = con;
   for (int sweep = 0; sweep <= kPillowSmoothingSweeps; ++sweep)
     for (const auto& [v, sp] : fresh) {
       Eigen::Vector3d target = Pos(mesh_.xyz, v);
@@ -194,12 +189,12 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
         q = ClosestOnPatch(sp.first, sp.second, target);
       } else {
         const NodeConstraint& con = box->second;
-        const SolidIndex& index = *SolidOf(sp.first)->index;
         if (con.count > 1) continue;
-        const std::optional<SurfacePoint> on = index.ClosestInPlane(target, con.axis[0], con.coord[0]);
+        const std::optional<SurfacePoint> on =
+            SolidOf(sp.first)->index->ClosestInPlane(target, con.axis[0], con.coord[0]);
         if (!on) continue;  // no cut: it stays
         q = on->point;
-        for (int k = 0; k < con.count; ++k) q[con.axis[k]] = con.coord[k];
+        q[con.axis[0]] = con.coord[0];
       }
       for (int a = 0; a < 3; ++a) mesh_.xyz[3 * v + a] = q[a];
     }
@@ -219,15 +214,10 @@ void Fitter::PillowPatches(const std::vector<FaceKey>& keys, const std::vector<c
       if (std::find(ps.begin(), ps.end(), r.patch) == ps.end()) ps.push_back(r.patch);
     }
   }
-  auto on_domain_side = [&dom](const Eigen::Vector3d& p) {
-    for (int a = 0; a < 3; ++a)
-      if (p[a] == dom.min[a] || p[a] == dom.max[a]) return true;
-    return false;
-  };
   for (auto& [v, sp] : border) {
     auto& [solid, ps] = sp;
     if (ps.size() != 2 || fresh.count(v)) continue;
-    if (on_domain_side(Pos(mesh_.xyz, v))) continue;  // the edge leaves the side: the node stays on it
+    if (OnDomainSides(dom, Pos(mesh_.xyz, v)).count > 0) continue;  // the edge leaves the side: it stays on it
     std::sort(ps.begin(), ps.end());
     const auto pr = projected_.find(v);
     if (pr == projected_.end() || pr->second != solid) continue;

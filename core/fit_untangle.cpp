@@ -80,10 +80,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
   enum class Freedom { kFixed, kFree, kOnSurface };
   std::unordered_map<std::uint32_t, Freedom> freedom;
   auto classify = [&](std::uint32_t v) {
-    const Eigen::Vector3d p = Pos(mesh_.xyz, v);
-    const Box& dom = model_.domain.box;
-    for (int a = 0; a < 3; ++a)
-      if (p[a] == dom.min[a] || p[a] == dom.max[a]) return Freedom::kFixed;
+    if (OnDomainSides(model_.domain.box, Pos(mesh_.xyz, v)).count > 0) return Freedom::kFixed;
     bool one = true;
     for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && one; ++it)
       one = mesh_.hex_material[*it] == mesh_.hex_material[*inc.begin(v)];

@@ -160,6 +160,15 @@ struct NodeConstraint {
   }
 };
 
+// The domain sides p lies on (exactly: the lattice puts the box's nodes on its planes), as
+// constraints: count 0 inside, 1 on a side, 2 on an edge of the box, 3 at a corner.
+inline NodeConstraint OnDomainSides(const Box& dom, const Eigen::Vector3d& p) {
+  NodeConstraint con;
+  for (int a = 0; a < 3; ++a)
+    if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
+  return con;
+}
+
 // Sharp features of a solid's surface for the 3D method: patches are the triangles joined
 // across edges whose normals differ by less than kSharpAngleDeg (the dihedral angle
 // below about 150 degrees is a normal difference above 30); the edges between patches are the
@@ -403,24 +412,18 @@ class Fitter {
       // The copies keep the planes of the faces at the node that the side's hexes share
       // among themselves across a material change (a cap between two materials inside the
       // sheet), and the domain sides; they move off the sheet's own faces.
-      NodeConstraint con;
-      {
-        const Box& dom = model_.domain.box;
-        const Eigen::Vector3d p = Pos(mesh_.xyz, v);
-        for (int a = 0; a < 3; ++a)
-          if (p[a] == dom.min[a] || p[a] == dom.max[a]) con.Add(a, p[a]);
-        for (std::uint32_t h : hs)
-          for (int f = 0; f < 6; ++f) {
-            const FaceKey q = FaceNodes(mesh_.hexes, h, f);
-            if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
-            if (sheet.count(std::uint64_t{h} * 6 + static_cast<std::uint64_t>(f))) continue;
-            const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, h, f);
-            if (o == kNone || !side(o) || mesh_.hex_material[o] == mesh_.hex_material[h]) continue;
-            int axis = -1;
-            double c = 0.0;
-            if (FacePlane(mesh_.xyz, q, &axis, &c)) con.Add(axis, c);
-          }
-      }
+      NodeConstraint con = OnDomainSides(model_.domain.box, Pos(mesh_.xyz, v));
+      for (std::uint32_t h : hs)
+        for (int f = 0; f < 6; ++f) {
+          const FaceKey q = FaceNodes(mesh_.hexes, h, f);
+          if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+          if (sheet.count(std::uint64_t{h} * 6 + static_cast<std::uint64_t>(f))) continue;
+          const std::uint32_t o = FaceNeighbour(mesh_.hexes, inc, h, f);
+          if (o == kNone || !side(o) || mesh_.hex_material[o] == mesh_.hex_material[h]) continue;
+          int axis = -1;
+          double c = 0.0;
+          if (FacePlane(mesh_.xyz, q, &axis, &c)) con.Add(axis, c);
+        }
       const Eigen::Vector3d s = Pos(mesh_.xyz, v);
       const Eigen::Vector3d o = v < nodes_before_ ? Pos(original_xyz_, v) : s;
       // A node padded before (its sheet coincides with an earlier one there) gets half the

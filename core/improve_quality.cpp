@@ -737,14 +737,15 @@ Result<ImproveFigures> ImproveToTarget(HexMesh& mesh, const ImproveOptions& opti
   return fig;
 }
 
-}  // namespace
-
-namespace {
-
 Status CheckPolishTarget(const ImproveOptions& options) {
   if (!(options.polish_target > -1.0 && options.polish_target <= 1.0))
     return InvalidArgument("improve: polish_target (" + std::to_string(options.polish_target) + ") must be in (-1, 1]");
   return Status();
+}
+
+// `slides` when they can be used (nodes to slide and a projection), else null.
+const SurfaceSlides* Usable(const SurfaceSlides* slides) {
+  return slides != nullptr && !slides->nodes.empty() && slides->project ? slides : nullptr;
 }
 
 }  // namespace
@@ -752,7 +753,7 @@ Status CheckPolishTarget(const ImproveOptions& options) {
 Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& options, const ImproveFigures& so_far,
                                      const RunContext& ctx, const SurfaceSlides* slides) {
   if (Status s = CheckPolishTarget(options); !s) return s.error();
-  const bool usable = slides != nullptr && !slides->nodes.empty() && slides->project;
+  const SurfaceSlides* usable = Usable(slides);
   const bool polish = options.mode != ImproveMode::kOff && options.max_sweeps > 0 &&
                       options.polish_target > options.target_min_sj && so_far.min_sj_after < options.polish_target &&
                       so_far.min_sj_after > 0.0 &&
@@ -767,7 +768,7 @@ Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& option
   std::uint64_t below_target = 0;
   ctx.note(LogLevel::kDebug, "improve: polish to " + std::to_string(po.target_min_sj) + " from min " +
                                  std::to_string(so_far.min_sj_after));
-  auto polished = ImproveToTarget(mesh, po, ctx, usable ? slides : nullptr, options.target_min_sj, &below_target);
+  auto polished = ImproveToTarget(mesh, po, ctx, usable, options.target_min_sj, &below_target);
   if (!polished) return polished.error();
   ImproveFigures out = so_far;
   out.polished = true;
@@ -785,8 +786,7 @@ Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& option
 Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
                                       const SurfaceSlides* slides) {
   if (Status s = CheckPolishTarget(options); !s) return s.error();
-  const bool usable = slides != nullptr && !slides->nodes.empty() && slides->project;
-  auto fig = ImproveToTarget(mesh, options, ctx, usable ? slides : nullptr, -2.0, nullptr);
+  auto fig = ImproveToTarget(mesh, options, ctx, Usable(slides), -2.0, nullptr);
   if (!fig) return fig;
   return PolishQuality(mesh, options, *fig, ctx, slides);
 }

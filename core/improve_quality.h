@@ -18,8 +18,9 @@
 // decreases, and neither the count below the target nor the count of inverted hexes grows.
 // The worst hexes are raised first, in levels of 0.05 up to the target. Then, when given fitted
 // surfaces to slide on (GenerateMesh: the 3D method's), the polish (ImproveOptions::polish)
-// runs the same once more towards 0.5, holding every hex at or above the first target there. Memory: a byte per node plus the
-// neighbourhood's own incidence. Deterministic (sequential sweeps).
+// runs the same once more towards 0.5, holding every hex at or above the first target there.
+// Memory: a byte per node plus the neighbourhood's own incidence. Deterministic (sequential
+// sweeps).
 #pragma once
 
 #include <Eigen/Core>
