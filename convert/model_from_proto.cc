@@ -276,14 +276,37 @@ Result<Model> ModelFromProto(const v1::MeshRequest& request, std::vector<std::st
 
 Result<ImproveOptions> ImproveOptionsFromProto(const v1::MeshRequest& request, const ImproveOptions& defaults) {
   ImproveOptions out = defaults;
-  const double t = request.quality().target_min_sj();
-  if (t == 0.0) return out;
-  if (!std::isfinite(t) || t < kLowestTargetMinSj || t > kHighestTargetMinSj) {
+  const v1::QualityOptions& q = request.quality();
+  auto in_range = [](double v) { return std::isfinite(v) && v >= kLowestTargetMinSj && v <= kHighestTargetMinSj; };
+  const double t = q.target_min_sj();
+  if (t != 0.0 && !in_range(t)) {
     return InvalidArgument("quality.targetMinSj: " + detail::Num(t) + " is outside [" + detail::Num(kLowestTargetMinSj) +
                            ", " + detail::Num(kHighestTargetMinSj) + "] (0 = the default, " +
                            detail::Num(defaults.target_min_sj) + ")");
   }
-  out.target_min_sj = t;
+  if (t != 0.0) out.target_min_sj = t;
+  switch (q.polish()) {
+    case v1::QualityOptions::POLISH_DEFAULT: break;
+    case v1::QualityOptions::POLISH_OFF: out.polish = Polish::kOff; break;
+    case v1::QualityOptions::POLISH_ALWAYS: out.polish = Polish::kAlways; break;
+    default:
+      return InvalidArgument("quality.polish: unknown value " + std::to_string(static_cast<int>(q.polish())) +
+                             " (POLISH_DEFAULT, POLISH_OFF or POLISH_ALWAYS)");
+  }
+  const double pt = q.polish_target_min_sj();
+  if (pt != 0.0) {
+    if (!in_range(pt)) {
+      return InvalidArgument("quality.polishTargetMinSj: " + detail::Num(pt) + " is outside [" +
+                             detail::Num(kLowestTargetMinSj) + ", " + detail::Num(kHighestTargetMinSj) +
+                             "] (0 = the default, " + detail::Num(defaults.polish_target) + ")");
+    }
+    // A polish target at or below the target would silently do nothing: say so instead.
+    if (out.polish != Polish::kOff && pt <= out.target_min_sj) {
+      return InvalidArgument("quality.polishTargetMinSj: " + detail::Num(pt) + " is not above the target " +
+                             detail::Num(out.target_min_sj) + " (quality.targetMinSj; or set quality.polish to POLISH_OFF)");
+    }
+    out.polish_target = pt;
+  }
   return out;
 }
 

@@ -43,10 +43,12 @@ Result<DividedModel> DrmFromProto(const v1::DividedModel& drm, const std::string
 inline constexpr double kLowestTargetMinSj = 0.05, kHighestTargetMinSj = 0.6;
 
 // MeshRequest.quality -> the improvement stage's options: `defaults` with the request's target
-// (when it is not 0). Fails with kInvalidArgument ("quality.targetMinSj: ...") when the target
-// is not finite or outside [kLowestTargetMinSj, kHighestTargetMinSj]: above 0.6 nearly every
-// hex of a graded mesh is worked on (transition templates are at 0.476 at best) and the
-// stage's memory and time grow with the whole mesh.
+// and polish target (each when it is not 0) and polish (when not POLISH_DEFAULT). Fails with
+// kInvalidArgument ("quality.targetMinSj: ...", "quality.polishTargetMinSj: ...") when a target
+// is not finite or outside [kLowestTargetMinSj, kHighestTargetMinSj] (above 0.6 nearly every
+// hex of a graded mesh is worked on: transition templates are at 0.476 at best, and the
+// stage's memory and time grow with the whole mesh), when the polish target given is not above
+// the target with the polish not off, or for an unknown quality.polish value.
 Result<ImproveOptions> ImproveOptionsFromProto(const v1::MeshRequest& request, const ImproveOptions& defaults = {});
 
 // Core DividedModel -> message (lossless; DrmFromProto(DrmToProto(d)) == d).

@@ -87,8 +87,9 @@ enum class CurvedNodes {
 // them 0.301 -> 0.409, at 0.4 s more of a 17 s run). Elsewhere the same run costs more than it
 // gives: the e-core example 15.6 s on a 4.0 s run, the plate with a hole 1.0 s on 0.33 s (their
 // hexes below 0.5 are the many stretched templates), TEAM 7 from primitives (the 2.5D
-// method's walls) 0.450 -> 0.500 but bench/fit_bench.sh's ratio 1.75x -> 2.66x of the issue's
-// 3x. Hence the default.
+// method's walls) 0.450 -> 0.500 but its stage 0.31 -> 1.02 s (0.24 -> 0.75 s on its
+// rectilinear twin: the stretched templates). Hence the default; a request asks for kAlways
+// with quality.polish (the TEAM 7 examples do).
 enum class Polish {
   kOff,
   // Only when the stage is given fitted surfaces to slide on (a non-empty SurfaceSlides with

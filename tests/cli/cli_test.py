@@ -433,17 +433,22 @@ def case_thin_interval(c):
 
 
 def case_bad_quality_target(c):
-    """A quality target outside [0.05, 0.6]: exit 65 naming the field, before any meshing, and
-    no file written."""
-    for value in (0.9, -0.2, 0.01):
+    """A quality target outside [0.05, 0.6], a polish target outside it or not above the
+    target, an unknown polish: exit 65 naming the field, before any meshing, and no file
+    written."""
+    bad = [({"targetMinSj": v}, "targetMinSj", v) for v in (0.9, -0.2, 0.01)]
+    bad += [({"polishTargetMinSj": 0.9}, "polishTargetMinSj", 0.9),
+            ({"targetMinSj": 0.45, "polishTargetMinSj": 0.4}, "polishTargetMinSj", 0.4),
+            ({"polish": "POLISH_SOMETIMES"}, "polish", "")]
+    for quality, field, value in bad:
         model = copy.deepcopy(BASE)
-        model["quality"] = {"targetMinSj": value}
+        model["quality"] = quality
         path = c.write_json("bad_quality.json", model)
         before = c.listing()
         r = c.run(["mesh", path, "-o", c.path("out.msh"), "--stats-json", c.path("out.stats.json")])
-        c.check(r.returncode == EX_DATAERR, f"{value}: exit {r.returncode}, expected {EX_DATAERR}")
-        c.check(re.search(r"quality\.targetMinSj: " + re.escape(str(value)), r.stderr) is not None,
-                f"{value}: stderr does not name the field and value: {r.stderr.strip()!r}")
+        c.check(r.returncode == EX_DATAERR, f"{quality}: exit {r.returncode}, expected {EX_DATAERR}")
+        c.check(re.search(r"quality\." + field + r"\b.*" + re.escape(str(value)), r.stderr) is not None,
+                f"{quality}: stderr does not name the field and value: {r.stderr.strip()!r}")
         c.check(c.listing() == before, f"files left behind: {sorted(set(c.listing()) - set(before))}")
 
 

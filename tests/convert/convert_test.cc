@@ -306,6 +306,50 @@ TEST(ImproveOptionsFromProto, TheRequestsTargetOrTheDefault) {
   }
 }
 
+TEST(ImproveOptionsFromProto, ThePolishAndItsTargetOrTheDefaults) {
+  ImproveOptions defaults;
+  defaults.target_min_sj = 0.35;
+  defaults.polish_target = 0.5;
+  defaults.polish = Polish::kWithCurvedSurfaces;
+  struct Case {
+    const char* quality;  // JSON of MeshRequest.quality
+    Polish polish;        // when the request is accepted
+    double polish_target;
+    const char* error;    // the field the message names, or nullptr: accepted
+  };
+  const Case cases[] = {
+      {R"({})", Polish::kWithCurvedSurfaces, 0.5, nullptr},
+      {R"({"polish": "POLISH_DEFAULT"})", Polish::kWithCurvedSurfaces, 0.5, nullptr},
+      {R"({"polish": "POLISH_OFF"})", Polish::kOff, 0.5, nullptr},
+      {R"({"polish": "POLISH_ALWAYS"})", Polish::kAlways, 0.5, nullptr},
+      {R"({"polish": "POLISH_ALWAYS", "polishTargetMinSj": 0.55})", Polish::kAlways, 0.55, nullptr},
+      {R"({"targetMinSj": 0.45, "polishTargetMinSj": 0.46})", Polish::kWithCurvedSurfaces, 0.46, nullptr},
+      // Not above the target: the polish would do nothing.
+      {R"({"targetMinSj": 0.45, "polishTargetMinSj": 0.45})", Polish::kOff, 0, "quality.polishTargetMinSj"},
+      {R"({"polishTargetMinSj": 0.3})", Polish::kOff, 0, "quality.polishTargetMinSj"},
+      // ... unless the polish is off.
+      {R"({"polish": "POLISH_OFF", "polishTargetMinSj": 0.3})", Polish::kOff, 0.3, nullptr},
+      {R"({"polishTargetMinSj": 0.7})", Polish::kOff, 0, "quality.polishTargetMinSj"},
+      {R"({"polishTargetMinSj": "NaN"})", Polish::kOff, 0, "quality.polishTargetMinSj"},
+      {R"({"polish": 7})", Polish::kOff, 0, "quality.polish"},
+  };
+  for (const Case& c : cases) {
+    const std::string json = Ecore("\"name\": \"e-core over a plate\",",
+                                   std::string("\"name\": \"e-core over a plate\", \"quality\": ") + c.quality + ",");
+    auto request = ParseMeshRequestJson(json);
+    ASSERT_TRUE(request.ok()) << c.quality << ": " << request.error().message;
+    auto options = ImproveOptionsFromProto(*request, defaults);
+    ASSERT_EQ(options.ok(), c.error == nullptr) << c.quality;
+    if (options.ok()) {
+      EXPECT_EQ(options->polish, c.polish) << c.quality;
+      EXPECT_EQ(options->polish_target, c.polish_target) << c.quality;
+    } else {
+      EXPECT_EQ(options.error().code, ErrorCode::kInvalidArgument);
+      EXPECT_EQ(options.error().message.rfind(std::string(c.error) + ":", 0), 0u) << options.error().message;
+    }
+  }
+}
+
 // ---- the shapes of issue 4: accepted and converted ----
 
 TEST(NewShapes, PrismBulgeIsKeptAndAllZeroLeavesItEmpty) {

@@ -175,11 +175,16 @@ def case_team7_primitives(c):
 
 def team7_density(c, s):
     """The coil's 25 mm width has >= 3 cells: its hexes are at most ~8.4 mm (level 1). And the
-    examples ask for quality.targetMinSj 0.45 (issue 4: aim at 0.5): the minimum, which the
-    verifier has recomputed from the file, is most of the way there."""
-    target = s.get("improve", {}).get("target_min_sj", 0)
-    c.check(target >= 0.45 and s["scaled_jacobian"]["min"] >= target - 0.05,
-            f"min scaled Jacobian {s['scaled_jacobian']['min']} at quality target {target}")
+    examples ask for quality.targetMinSj 0.45 and the polish towards 0.5 (issue 4: aim at
+    0.5): the report says the polish ran, and the minimum, which the verifier has recomputed
+    from the file, is within 0.005 of 0.5 and no hex is below 0.45."""
+    im = s.get("improve", {})
+    target = im.get("target_min_sj", 0)
+    c.check(target >= 0.45 and im.get("polished") and abs(im.get("polish_target", 0) - 0.5) < 1e-12,
+            f"improve figures {im}: expected the target 0.45 and the polish to 0.5")
+    c.check(s["scaled_jacobian"]["min"] >= 0.495 and im.get("hexes_below_target_after", 1) == 0,
+            f"min scaled Jacobian {s['scaled_jacobian']['min']} ({im.get('hexes_below_target_after')} below "
+            f"{target}) at quality target {target}, polished towards {im.get('polish_target')}")
     hexes = {m["material"]: m["hexes"] for m in s.get("materials", [])}
     # 25 mm x 25 mm cross-section at <= 6.67 mm cells: >= 14 hexes per 100 mm of length...
     # simpler and stronger: the coil has at least (volume / 6.67^3) hexes

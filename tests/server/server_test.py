@@ -466,17 +466,21 @@ def case_invalid_argument(c):
         except grpc.RpcError as e:
             print(f"  no shape: {e.code().name}: {e.details()}", flush=True)
             c.check(e.code() == grpc.StatusCode.INVALID_ARGUMENT and "bodies[0]" in e.details(), e.details())
-        # A quality target out of range: refused before any meshing.
-        request = json_format.Parse(json.dumps(dict(SMALL, quality={"targetMinSj": 0.9})), mesh_pb2.MeshRequest())
-        try:
-            list(stub.Generate(request, timeout=30))
-            c.check(False, "Generate accepted quality.targetMinSj 0.9")
-        except grpc.RpcError as e:
-            print(f"  quality target: {e.code().name}: {e.details()}", flush=True)
-            c.check(e.code() == grpc.StatusCode.INVALID_ARGUMENT and "quality.targetMinSj: 0.9" in e.details(),
-                    e.details())
+        # A quality target out of range, and a polish target not above the target (it would
+        # do nothing): refused before any meshing.
+        refused = [({"targetMinSj": 0.9}, "quality.targetMinSj: 0.9"),
+                   ({"targetMinSj": 0.45, "polish": "POLISH_ALWAYS", "polishTargetMinSj": 0.4},
+                    "quality.polishTargetMinSj: 0.4")]
+        for quality, message in refused:
+            request = json_format.Parse(json.dumps(dict(SMALL, quality=quality)), mesh_pb2.MeshRequest())
+            try:
+                list(stub.Generate(request, timeout=30))
+                c.check(False, f"Generate accepted quality {quality}")
+            except grpc.RpcError as e:
+                print(f"  quality {quality}: {e.code().name}: {e.details()}", flush=True)
+                c.check(e.code() == grpc.StatusCode.INVALID_ARGUMENT and message in e.details(), e.details())
     lines = s.call_lines()
-    c.check(sum(call_status_of(line) == "INVALID_ARGUMENT" for line in lines) == 5, f"server log: {lines}")
+    c.check(sum(call_status_of(line) == "INVALID_ARGUMENT" for line in lines) == 6, f"server log: {lines}")
     c.check(s.stop() == 0, "server exit code")
 
 
