@@ -80,8 +80,8 @@ struct DxfRead {
 };
 
 // DXF, ASCII (group code / value line pairs) or binary ("AutoCAD Binary DXF" sentinel).
-// Only the ENTITIES section is read (blocks and INSERTs are not expanded: INSERT is counted
-// as unsupported). Entities made into surfaces:
+// The ENTITIES section is read, and the BLOCKS section's blocks where INSERTs place them.
+// Entities made into surfaces:
 //   3DFACE                  a triangle, or two when the fourth corner differs from the third;
 //                           the 3DFACEs of a layer together should close a surface
 //   POLYLINE, polyface      (flag 64) its faces (VERTEX records with 71..74 indices)
@@ -92,8 +92,21 @@ struct DxfRead {
 //                           thickness along the extrusion direction (210/220/230, the
 //                           arbitrary-axis OCS); caps ear-clipped
 //   CIRCLE with a nonzero thickness: a cylinder (a polygon prism within chord_tolerance)
-// Everything else (TEXT, LINE, ARC, open or flat polylines, CIRCLE without thickness,
-// SOLID, 3DSOLID, INSERT, ...) is counted by type in one warning. A file with no supported
+//   INSERT (and MINSERT: 70 columns x 71 rows, 44 / 45 apart) the block's bodies, read in
+//                           block coordinates and placed: p -> OCS(210/220/230) (point +
+//                           R(50) (column, row offset) + R(50) diag(41, 42, 43) (p - base)),
+//                           as CAD programs do (tests/io/check_geometry_readers.py compares
+//                           with ezdxf's own expansion); a block's entities on layer 0 take
+//                           the INSERT's layer (the layer filter applies to that); mirroring
+//                           scales turn the triangles; the chord tolerance is divided by the
+//                           largest scale; blocks nest (INSERTs inside blocks). A block's
+//                           outlines nest as holes among themselves only. Errors: an
+//                           undefined or unnamed block, a block that inserts itself, nesting
+//                           deeper than 16, a zero scale, MINSERT counts below 1 or over
+//                           100,000 copies, and more than 20,000,000 triangles made by
+//                           INSERTs in all (checked before the copies are made).
+// Everything else (TEXT, ATTRIB, LINE, ARC, open or flat polylines, CIRCLE without thickness,
+// SOLID, 3DSOLID, ...) is counted by type in one warning, inside blocks too. A file with no supported
 // entity (on the chosen layer) is an error that says what it held.
 // Holes: closed outlines (LWPOLYLINE, POLYLINE, CIRCLE) of one layer with the same
 // extrusion direction, elevation and thickness are nested even-odd: one inside an outer one

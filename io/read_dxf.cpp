@@ -410,6 +410,12 @@ double InsunitsToMm(int u, bool& known) {
   return known ? kMm[u] : 1.0;
 }
 
+// INSERT limits (io/geometry_readers.h): nesting depth, copies of one (MINSERT) INSERT, and the
+// triangles all INSERTs of one file may make (checked before the copies are made).
+constexpr std::size_t kMaxInsertDepth = 16;
+constexpr long long kMaxInsertCopies = 100'000;
+constexpr std::size_t kMaxInsertedTriangles = 20'000'000;
+
 struct Reader {
   Reader(const Groups& g, const DxfOptions& o, const std::string& s) : gs(g), opt(o), src(s) {}
   const Groups& gs;
@@ -422,6 +428,21 @@ struct Reader {
   std::map<std::string, std::size_t> other_layers;  // entities skipped by the layer filter
   std::size_t fans = 0;
   std::string first_fan;
+
+  // Blocks (the BLOCKS section) by upper-case name: their entities' group range and base point.
+  struct Block {
+    std::string name;         // as written
+    std::size_t begin, end;   // the groups of its entities: [begin, end), end at its ENDBLK
+    Eigen::Vector3d base;     // the base point (10/20/30): the INSERT's point maps to it
+  };
+  std::map<std::string, Block> own_blocks;                // filled by Run
+  const std::map<std::string, Block>* blocks = &own_blocks;  // a block's reader: its top reader's
+  // Inside a block: the entities on layer 0 take the INSERT's layer (as in CAD programs).
+  std::string layer0_as;
+  std::vector<std::string> inserting;  // the blocks being expanded, outermost first (upper case)
+  // Triangles made by INSERTs so far, shared by every reader of one file (the top reader's).
+  std::size_t own_inserted = 0;
+  std::size_t* inserted = &own_inserted;
 
   // The group range of one entity: [begin, end).
   struct Entity {
@@ -471,19 +492,21 @@ struct Reader {
         else e.extrusion[(c - 210) / 10] = *d;
       }
     }
+    if (!layer0_as.empty() && e.layer == "0") e.layer = layer0_as;
     if (numeric && !(e.extrusion.norm() > 0)) return Bad(e, "the extrusion direction (210/220/230) is zero");
     return {};
   }
 
-  TriangleSurface& Layer(const Entity& e) {
-    const std::string key = Upper(e.layer);
+  TriangleSurface& Layer(const Entity& e) { return Layer(e.layer, 1); }
+  TriangleSurface& Layer(const std::string& name, std::size_t entities) {
+    const std::string key = Upper(name);
     auto it = layer_index.find(key);
     if (it == layer_index.end()) {
       it = layer_index.emplace(key, out.layers.size()).first;
-      out.layers.push_back({e.layer, {}, 0});
-      out.layers.back().surface.name = e.layer;
+      out.layers.push_back({name, {}, 0});
+      out.layers.back().surface.name = name;
     }
-    ++out.layers[it->second].entities;
+    out.layers[it->second].entities += entities;
     return out.layers[it->second].surface;
   }
 
@@ -805,69 +828,49 @@ struct Reader {
     return Outline(e, pts, bulge, elevation);
   }
 
-  Status Run() {
+  std::size_t EntityEnd(std::size_t from) const {
+    std::size_t j = from + 1;
+    while (j < gs.g.size() && gs.g[j].code != 0) ++j;
+    return j;
+  }
+  std::string TypeAt(std::size_t i) const { return Upper(detail::Trim(gs.g[i].value)); }
+
+  // The entities in the groups [i, end) (of the ENTITIES section, or of a block).
+  Status Entities(std::size_t i, std::size_t end) {
     const auto& g = gs.g;
-    std::size_t i = 0;
-    int header_units = -1;
-    bool in_entities = false, saw_entities = false;
-    const auto entity_end = [&](std::size_t from) {
-      std::size_t j = from + 1;
-      while (j < g.size() && g[j].code != 0) ++j;
-      return j;
-    };
-    while (i < g.size()) {
+    while (i < end) {
       if (g[i].code != 0) {
         ++i;
         continue;
       }
-      const std::string type = Upper(detail::Trim(g[i].value));
-      if (type == "SECTION") {
-        const std::string name = i + 1 < g.size() && g[i + 1].code == 2 ? Upper(detail::Trim(g[i + 1].value)) : "";
-        in_entities = name == "ENTITIES";
-        saw_entities |= in_entities;
-        if (name == "HEADER") {
-          std::size_t j = i + 1;
-          for (; j < g.size() && !(g[j].code == 0 && detail::Trim(g[j].value) == "ENDSEC"); ++j) {
-            if (g[j].code == 9 && detail::Trim(g[j].value) == "$INSUNITS" && j + 1 < g.size() && g[j + 1].code == 70) {
-              const auto v = detail::ParseInt(g[j + 1].value);
-              if (!v)
-                return InvalidArgument(src + ": " + gs.Place(g[j + 1].where) + ": $INSUNITS: invalid integer " +
-                                       detail::Quote(g[j + 1].value));
-              header_units = static_cast<int>(std::max<long long>(-1, std::min<long long>(*v, 1000)));
-            }
-          }
-          i = j;
-          continue;
-        }
-        i += 1;
-        continue;
-      }
-      if (type == "ENDSEC") {
-        in_entities = false;
-        ++i;
-        continue;
-      }
-      if (type == "EOF") break;
-      if (!in_entities) {
-        ++i;
-        continue;
-      }
-      Entity e{i, entity_end(i), type};
-      const bool supported =
-          type == "3DFACE" || type == "LWPOLYLINE" || type == "POLYLINE" || type == "CIRCLE" || type == "MESH";
+      const std::string type = TypeAt(i);
+      Entity e{i, EntityEnd(i), type};
+      const bool supported = type == "3DFACE" || type == "LWPOLYLINE" || type == "POLYLINE" || type == "CIRCLE" ||
+                             type == "MESH" || type == "INSERT";
       if (auto s = Common(e, supported); !s) return s;
       std::vector<Entity> vertices;
       std::size_t next = e.end;
       if (type == "POLYLINE") {  // its VERTEX entities up to SEQEND
-        while (next < g.size() && Upper(detail::Trim(g[next].value)) == "VERTEX") {
-          Entity v{next, entity_end(next), "VERTEX"};
+        while (next < end && TypeAt(next) == "VERTEX") {
+          Entity v{next, EntityEnd(next), "VERTEX"};
           if (auto s = Common(v); !s) return s;
           vertices.push_back(v);
           next = v.end;
         }
-        if (next < g.size() && Upper(detail::Trim(g[next].value)) == "SEQEND") next = entity_end(next);
+        if (next < end && TypeAt(next) == "SEQEND") next = EntityEnd(next);
       }
-      if (!Wanted(e)) {
+      if (type == "INSERT") {  // its attributes (texts) up to SEQEND
+        std::size_t attribs = 0;
+        while (next < end && TypeAt(next) == "ATTRIB") {
+          ++attribs;
+          next = EntityEnd(next);
+        }
+        if (attribs > 0 && next < end && TypeAt(next) == "SEQEND") next = EntityEnd(next);
+        if (attribs > 0) unsupported["ATTRIB"] += attribs;
+      }
+      // An INSERT is expanded whatever its layer: the layer filter applies to the block's
+      // entities (on the INSERT's layer where they are on layer 0).
+      if (type != "INSERT" && !Wanted(e)) {
         ++other_layers[type];
         i = next;
         continue;
@@ -878,9 +881,188 @@ struct Reader {
       else if (type == "POLYLINE") st = Polyline(e, vertices);
       else if (type == "CIRCLE") st = Circle(e);
       else if (type == "MESH") st = Mesh(e);
+      else if (type == "INSERT") st = Insert(e);
       else ++unsupported[type.substr(0, 40)];
       if (!st) return st;
       i = next;
+    }
+    return {};
+  }
+
+  // The BLOCKS section: each BLOCK's name, base point and entities (up to its ENDBLK).
+  Status IndexBlocks(std::size_t i, std::size_t end) {
+    const auto& g = gs.g;
+    while (i < end) {
+      if (g[i].code != 0 || TypeAt(i) != "BLOCK") {
+        ++i;
+        continue;
+      }
+      Entity e{i, EntityEnd(i), "BLOCK"};
+      Block b{"", e.end, e.end, Eigen::Vector3d::Zero()};
+      for (std::size_t k = e.begin + 1; k < e.end; ++k) {
+        const int code = g[k].code;
+        if (code == 2) {
+          b.name = std::string(detail::Trim(g[k].value));
+        } else if (code == 10 || code == 20 || code == 30) {
+          auto d = Num_(e, k);
+          if (!d) return d.error();
+          b.base[code / 10 - 1] = *d;
+        }
+      }
+      std::size_t j = e.end;
+      while (j < end && !(g[j].code == 0 && TypeAt(j) == "ENDBLK")) ++j;
+      b.end = j;
+      if (!b.name.empty()) own_blocks.emplace(Upper(b.name), std::move(b));  // the first of a name
+      i = j;
+    }
+    return {};
+  }
+
+  // INSERT (and MINSERT's rows x columns): the block's bodies, transformed. A block reader
+  // reads the block's entities into bodies in block coordinates (its layer-0 entities on the
+  // INSERT's layer; its outlines nest as holes among themselves), then every copy is put in
+  // place: p -> OCS(extrusion) (point + R(rotation) (column, row offset) + R(rotation)
+  // S(41, 42, 43) (p - base)), the triangles turned where the scales mirror. The chord
+  // tolerance inside is divided by the largest scale, so the chords keep it after scaling.
+  Status Insert(const Entity& e) {
+    std::string name;
+    Eigen::Vector3d at = Eigen::Vector3d::Zero(), scale = Eigen::Vector3d::Ones();
+    double rotation = 0, column_spacing = 0, row_spacing = 0;
+    long long columns = 1, rows = 1;
+    for (std::size_t i = e.begin + 1; i < e.end; ++i) {
+      const int code = gs.g[i].code;
+      if (code == 2) {
+        name = std::string(detail::Trim(gs.g[i].value));
+      } else if (code == 10 || code == 20 || code == 30 || code == 41 || code == 42 || code == 43 || code == 50 ||
+                 code == 44 || code == 45) {
+        auto d = Num_(e, i);
+        if (!d) return d.error();
+        if (code <= 30) at[code / 10 - 1] = *d;
+        else if (code <= 43) scale[code - 41] = *d;
+        else if (code == 50) rotation = *d;
+        else (code == 44 ? column_spacing : row_spacing) = *d;
+      } else if (code == 70 || code == 71) {
+        auto v = Int_(e, i);
+        if (!v) return v.error();
+        (code == 70 ? columns : rows) = *v;
+      }
+    }
+    const std::string key = Upper(name);
+    const auto it = blocks->find(key);
+    if (name.empty()) return Bad(e, "no block name (group 2)");
+    if (it == blocks->end()) return Bad(e, "block '" + name + "' is not defined in the BLOCKS section");
+    if (std::find(inserting.begin(), inserting.end(), key) != inserting.end())
+      return Bad(e, "block '" + name + "' inserts itself (through the blocks " + Joined(inserting) + ")");
+    if (inserting.size() >= kMaxInsertDepth)
+      return Bad(e, "INSERTs nested deeper than " + std::to_string(kMaxInsertDepth) + " blocks (" + Joined(inserting) + ")");
+    if (!(scale.cwiseAbs().minCoeff() > 0))
+      return Bad(e, "a scale factor (41/42/43) is zero: " + Num(scale.x()) + ", " + Num(scale.y()) + ", " + Num(scale.z()));
+    if (columns < 1 || rows < 1 || columns > kMaxInsertCopies || rows > kMaxInsertCopies / columns)
+      return Bad(e, "MINSERT of " + std::to_string(columns) + " columns x " + std::to_string(rows) +
+                        " rows: each must be >= 1 and the copies at most " + std::to_string(kMaxInsertCopies));
+    const Block& block = it->second;
+    Reader inner(gs, opt, src);
+    inner.tess = tess;
+    inner.tess.tol = tess.tol / scale.cwiseAbs().maxCoeff();
+    inner.blocks = blocks;
+    inner.inserted = inserted;
+    inner.layer0_as = e.layer;
+    inner.inserting = inserting;
+    inner.inserting.push_back(key);
+    if (auto s = inner.Entities(block.begin, block.end); !s) return s;
+    inner.BuildPrisms();
+    for (const auto& [k, n] : inner.unsupported) unsupported[k] += n;
+    for (const auto& [k, n] : inner.other_layers) other_layers[k] += n;
+    if (inner.fans > 0 && fans == 0) first_fan = inner.first_fan + " in block '" + block.name + "'";
+    fans += inner.fans;
+    holes_made += inner.holes_made;
+    tess.capped = tess.capped || inner.tess.capped;
+    // The budget, before the copies take memory.
+    const auto copies = static_cast<std::size_t>(columns * rows);
+    std::size_t triangles = 0;
+    for (const DxfLayer& l : inner.out.layers) triangles += l.surface.triangle_count();
+    if (triangles > 0 && copies > (kMaxInsertedTriangles - *inserted) / triangles)
+      return Bad(e, "the INSERTs would make more than " + std::to_string(kMaxInsertedTriangles) + " triangles (" +
+                        std::to_string(copies) + " copies of " + std::to_string(triangles) + " of block '" + block.name + "')");
+    *inserted += copies * triangles;
+    const Ocs o = MakeOcs(e.extrusion);
+    Eigen::Matrix3d ocs;
+    ocs << o.ax, o.ay, o.az;
+    const Eigen::Matrix3d turn = Eigen::AngleAxisd(rotation * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d linear = ocs * turn * scale.asDiagonal();
+    const bool mirrored = linear.determinant() < 0;
+    for (long long r = 0; r < rows; ++r)
+      for (long long c = 0; c < columns; ++c) {
+        const Eigen::Vector3d place = at + turn * Eigen::Vector3d(c * column_spacing, r * row_spacing, 0);
+        const Eigen::Vector3d shift = ocs * place - linear * block.base;
+        for (const DxfLayer& l : inner.out.layers) {
+          TriangleSurface& dst = Layer(l.name, l.entities);
+          const auto base = static_cast<std::uint32_t>(dst.vertex_count());
+          for (std::size_t v = 0; v < l.surface.vertex_count(); ++v) dst.add_vertex(linear * l.surface.vertex(v) + shift);
+          const auto& t = l.surface.triangles;
+          for (std::size_t k = 0; k + 2 < t.size(); k += 3)
+            if (mirrored) dst.add_triangle(base + t[k], base + t[k + 2], base + t[k + 1]);
+            else dst.add_triangle(base + t[k], base + t[k + 1], base + t[k + 2]);
+        }
+      }
+    return {};
+  }
+
+  static std::string Joined(const std::vector<std::string>& names) {
+    std::string s;
+    for (const std::string& n : names) s += (s.empty() ? "" : " > ") + n;
+    return s.empty() ? "none" : s;
+  }
+
+  Status Run() {
+    const auto& g = gs.g;
+    int header_units = -1;
+    bool saw_entities = false;
+    // The end of the section starting at group i: its ENDSEC (or EOF, or the next SECTION).
+    const auto section_end = [&](std::size_t i) {
+      std::size_t j = i + 1;
+      while (j < g.size() && !(g[j].code == 0 && (TypeAt(j) == "ENDSEC" || TypeAt(j) == "EOF" || TypeAt(j) == "SECTION"))) ++j;
+      return j;
+    };
+    const auto section_name = [&](std::size_t i) {
+      return i + 1 < g.size() && g[i + 1].code == 2 ? Upper(detail::Trim(g[i + 1].value)) : std::string();
+    };
+    // The blocks first: INSERTs may come before the BLOCKS section.
+    for (std::size_t i = 0; i < g.size(); ++i)
+      if (g[i].code == 0 && TypeAt(i) == "SECTION" && section_name(i) == "BLOCKS") {
+        const std::size_t j = section_end(i);
+        if (auto s = IndexBlocks(i + 1, j); !s) return s;
+        i = j;
+      }
+    std::size_t i = 0;
+    while (i < g.size()) {
+      if (g[i].code != 0) {
+        ++i;
+        continue;
+      }
+      const std::string type = TypeAt(i);
+      if (type == "EOF") break;
+      if (type != "SECTION") {
+        ++i;
+        continue;
+      }
+      const std::string name = section_name(i);
+      const std::size_t j = section_end(i);
+      if (name == "HEADER") {
+        for (std::size_t k = i + 1; k < j; ++k) {
+          if (g[k].code == 9 && detail::Trim(g[k].value) == "$INSUNITS" && k + 1 < g.size() && g[k + 1].code == 70) {
+            const auto v = detail::ParseInt(g[k + 1].value);
+            if (!v)
+              return InvalidArgument(src + ": " + gs.Place(g[k + 1].where) + ": $INSUNITS: invalid integer " +
+                                     detail::Quote(g[k + 1].value));
+            header_units = static_cast<int>(std::max<long long>(-1, std::min<long long>(*v, 1000)));
+          }
+        }
+      } else if (name == "ENTITIES") {
+        saw_entities = true;
+        if (auto s = Entities(i + 1, j); !s) return s;
+      }
+      i = j < g.size() && TypeAt(j) != "ENDSEC" ? j : j + 1;  // a SECTION or EOF is looked at again
     }
     if (!saw_entities) return InvalidArgument(src + ": no ENTITIES section in the DXF input");
     BuildPrisms();
@@ -918,7 +1100,7 @@ struct Reader {
       std::string what;
       for (const auto& [k, n] : unsupported) what += (what.empty() ? "" : ", ") + k + " x" + std::to_string(n);
       std::string m = src + ": no supported entity (3DFACE, POLYLINE polyface or mesh, MESH, closed LWPOLYLINE or "
-                            "POLYLINE with thickness, CIRCLE with thickness)";
+                            "POLYLINE with thickness, CIRCLE with thickness, INSERT of a block holding them)";
       if (!opt.layer.empty()) m += " on layer '" + opt.layer + "'";
       m += what.empty() ? "" : "; found " + what;
       if (!opt.layer.empty() && !other_layers.empty()) {

@@ -16,7 +16,7 @@ if(TARGET hexmesh_server)
   set(_fit_server_arg --server $<TARGET_FILE:hexmesh_server>)
 endif()
 foreach(case IN ITEMS
-    team7_primitives team7_dxf team7_dxf_server team7_stl cylinder tilted_cylinder sphere_stl wedge thin_layer
+    team7_primitives team7_dxf team7_dxf_server team7_stl cylinder tilted_cylinder sphere_stl wedge dxf_inserts thin_layer
     inverted_surface bad_open_surface bad_self_intersecting bad_nan bad_nan_stl bad_huge
     bad_huge_cylinder bad_dxf_no_entities bad_truncated_stl bad_empty_file
     server_invalid_argument)

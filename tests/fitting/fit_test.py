@@ -346,6 +346,40 @@ def case_wedge(c):
     mesh_and_verify(c, model, {"fromModel": True, "volumes": {"1": 80 ** 3 - area * 40, "2": area * 40}})
 
 
+def case_dxf_inserts(c):
+    """Two wedge pole tips from one DXF block (ezdxf), inserted facing each other: one scaled
+    (0.8, 0.5), the other also mirrored in y (its triangles turned by the reader). The DXF
+    reader expands the INSERTs; the fit and the verifier see two slanted prisms, whose
+    exact outlines the verifier measures against."""
+    import ezdxf
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4
+    tip = [(-24, -15), (24, -15), (10, 15), (-10, 15)]
+    doc.blocks.new(name="TIP").add_lwpolyline(tip, close=True,
+                                              dxfattribs={"layer": "0", "thickness": 20, "elevation": -10})
+    msp = doc.modelspace()
+    msp.add_blockref("TIP", (0, -22, 0), dxfattribs={"layer": "IRON", "xscale": 0.8, "yscale": 0.5})
+    msp.add_blockref("TIP", (0, 22, 0), dxfattribs={"layer": "IRON", "xscale": 0.8, "yscale": -0.5})
+    doc.saveas(c.path("tips.dxf"))
+    model = {"name": "two wedge pole tips from a DXF block",
+             "domain": {"box": box((-40, -40, -40), (40, 40, 40)), "material": 1, "name": "air"},
+             "bodies": [{"name": "iron", "material": 2, "file": {"format": "dxf", "path": "tips.dxf", "layer": "IRON"}}],
+             "density": {"baseSize": 8, "bubbles": [{"center": pt(0, 0, 0), "radius": 36, "size": 2.67}],
+                         "maxElements": 2000000}}
+    path = c.write_json("tips.json", model)
+    below = [{"u": 0.8 * u, "v": -22 + 0.5 * v} for u, v in tip]
+    above = [{"u": 0.8 * u, "v": 22 - 0.5 * v} for u, v in reversed(tip)]  # counter-clockwise again
+    exact = 2 * 20 * (0.8 * 0.5) * (48 + 20) / 2 * 30
+    s = mesh_and_verify(c, path, {
+        "surfaces": [{"kind": "prism", "name": name, "axis": "Z", "low": -10, "high": 10, "outline": outline,
+                      "materials": [2]} for name, outline in (("tip below", below), ("tip above", above))],
+        "volumes": {"1": 80 ** 3 - exact, "2": exact}})
+    if s:
+        c.check(s.get("fit", {}).get("solids", 0) == 1, f"fit.solids {s.get('fit', {}).get('solids')}, expected 1 "
+                                                         "(one body of two shells)")
+        c.check(not any("INSERT" in w for w in s.get("warnings", [])), f"warnings {s.get('warnings')}")
+
+
 def case_thin_layer(c):
     import verify_mesh as vm
     model = os.path.join(MODELS, "thin_layer.json")
@@ -629,6 +663,7 @@ CASES = {
     "tilted_cylinder": case_tilted_cylinder,
     "sphere_stl": case_sphere_stl,
     "wedge": case_wedge,
+    "dxf_inserts": case_dxf_inserts,
     "thin_layer": case_thin_layer,
     "inverted_surface": case_inverted_surface,
     "team7_dxf_server": case_team7_dxf_server,

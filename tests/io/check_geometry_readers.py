@@ -22,6 +22,7 @@ def check(cond, what):
     print(("ok   " if cond else "FAIL ") + what)
     if not cond:
         FAILURES.append(what)
+    return cond
 
 
 def run(tool, fmt, path, *flags):
@@ -57,6 +58,13 @@ def racetrack(x0, y0, x1, y1, r):
     b = math.tan(math.pi / 8)  # a quarter circle: bulge = tan(90 deg / 4)
     return [(x0 + r, y0, 0), (x1 - r, y0, b), (x1, y0 + r, 0), (x1, y1 - r, b),
             (x1 - r, y1, 0), (x0 + r, y1, b), (x0, y1 - r, 0), (x0, y0 + r, b)]
+
+
+def mm_document():
+    """A new R2010 document in millimetres."""
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4
+    return doc
 
 
 def make_dxfs(out):
@@ -129,6 +137,47 @@ def make_dxfs(out):
     path = os.path.join(out, "meshes.dxf")
     doc.saveas(path)
     files["meshes"] = path
+    # 3b. Blocks and INSERTs. Block B (base point (5, 0, 0)): a 10 x 4 rectangle with a
+    # circle of radius 1 inside (a hole), both closed with thickness 3 on layer 0, so the
+    # INSERT's layer; a TEXT. Inserted: scaled 2 and turned 90 degrees (BIG), as a MINSERT
+    # of 2 rows x 3 columns mirrored in y (COIL), along +X (SIDE), and twice through block
+    # PAIR (NEST). LOOP inserts itself; NOPE is not defined.
+    doc = mm_document()
+    blk = doc.blocks.new(name="B", base_point=(5, 0, 0))
+    blk.add_lwpolyline([(0, 0), (10, 0), (10, 4), (0, 4)], close=True, dxfattribs={"layer": "0", "thickness": 3})
+    blk.add_circle((5, 2), radius=1, dxfattribs={"layer": "0", "thickness": 3})
+    blk.add_text("in the block", dxfattribs={"layer": "0"})
+    pair = doc.blocks.new(name="PAIR")
+    pair.add_blockref("B", (0, 0, 0))
+    pair.add_blockref("B", (30, 0, 0))
+    msp = doc.modelspace()
+    msp.add_blockref("B", (100, 0, 0), dxfattribs={"layer": "BIG", "xscale": 2, "yscale": 2, "zscale": 2, "rotation": 90})
+    grid = msp.add_blockref("B", (0, 100, 0), dxfattribs={"layer": "COIL", "yscale": -1})
+    grid.grid(size=(2, 3), spacing=(40, 50))
+    msp.add_blockref("B", (0, 0, 200), dxfattribs={"layer": "SIDE", "extrusion": (1, 0, 0)})
+    msp.add_blockref("PAIR", (0, -100, 0), dxfattribs={"layer": "NEST"})
+    path = os.path.join(out, "inserts.dxf")
+    doc.saveas(path)
+    files["inserts"] = path
+    # Any placement: non-uniform scales, a turn, a tilted extrusion, a base point off the
+    # origin; compared with ezdxf's own expansion (Insert.virtual_entities).
+    doc = mm_document()
+    blk = doc.blocks.new(name="B", base_point=(5, 1, 2))
+    blk.add_lwpolyline([(0, 0), (10, 0), (10, 4), (0, 4)], close=True,
+                       dxfattribs={"layer": "0", "thickness": 3, "elevation": 1})
+    doc.modelspace().add_blockref("B", (10, 20, 30), dxfattribs={
+        "layer": "T", "xscale": 2, "yscale": 3, "zscale": 1.5, "rotation": 30, "extrusion": (0.3, 0.2, 1)})
+    files["insert_any"] = os.path.join(out, "insert_any.dxf")
+    doc.saveas(files["insert_any"])
+    loop = ezdxf.new("R2010")
+    loop.blocks.new(name="LOOP").add_blockref("LOOP", (1, 0, 0))
+    loop.modelspace().add_blockref("LOOP", (0, 0, 0))
+    files["insert_loop"] = os.path.join(out, "insert_loop.dxf")
+    loop.saveas(files["insert_loop"])
+    nope = ezdxf.new("R2010")
+    nope.modelspace().add_blockref("NOPE", (0, 0, 0))
+    files["insert_nope"] = os.path.join(out, "insert_nope.dxf")
+    nope.saveas(files["insert_nope"])
     # 4. nothing supported at all.
     doc = ezdxf.new("R2010")
     doc.modelspace().add_text("only text")
@@ -210,9 +259,62 @@ def check_dxf(tool, files, chord):
     if rc == 0:
         check(abs(body(out, "MESHCUBE")["volume"] - 1) < 1e-12, "MESH cube: volume 1")
         check(abs(body(out, "PFACE")["volume"] - 1) < 1e-12, "POLYFACE cube: volume 1")
+    check_inserts(tool, files, chord)
     rc, out = run(tool, "dxf", files["nothing"])
     check(rc == 1 and "no supported entity" in out["error"] and "TEXT x1" in out["error"],
           f"DXF without bodies: {out.get('error')}")
+
+
+def check_inserts(tool, files, chord):
+    rc, out = run(tool, "dxf", files["inserts"], "--chord", str(chord))
+    check(rc == 0, f"inserts: read and checked ({out.get('error', '')})")
+    if rc:
+        return
+    # Block B: the rectangle less the circle, 3 high; the circle's chords lie inside it, so
+    # the hole is smaller: within the perimeter x height x chord above the exact volume.
+    exact = 3 * (40 - math.pi)
+    slack = 3 * 2 * math.pi * chord
+    def near(body_name, copies, linear, what):
+        b = body(out, body_name)
+        v = copies * linear ** 3 * exact
+        ok = v <= b["volume"] <= v + copies * linear ** 2 * slack and not b["flipped"]
+        check(ok, f"inserts {body_name}: {what}: volume {b['volume']} in [{v}, {v + copies * linear ** 2 * slack}], "
+                  f"flipped {b['flipped']}")
+        return b
+    def box_is(b, want, what):
+        check(all(abs(x - y) <= 1e-9 for x, y in zip(b["bbox"], want)), f"inserts {b['name']}: {what}: bbox {b['bbox']} == {want}")
+    # (x, y, z) -> (x - 5, y, z) * 2, turned 90 degrees, + (100, 0, 0): x 92..100, y -10..10, z 0..6.
+    box_is(near("BIG", 1, 2, "scaled 2, turned 90 degrees"), [92, -10, 0, 100, 10, 6], "scaled and turned")
+    # Mirrored in y (the triangles turned, not flipped by the check), 3 columns 50 apart along
+    # x, 2 rows 40 apart along y from (0, 100): x -5..105, y 96..140.
+    box_is(near("COIL", 6, 1, "MINSERT 2 x 3, mirrored"), [-5, 96, 0, 105, 140, 3], "the MINSERT grid")
+    # OCS along +X: OCS x -> y, y -> z, z -> x; the point (0, 0, 200) -> x = 200.
+    box_is(near("SIDE", 1, 1, "along +X"), [200, -5, 0, 203, 5, 4], "along +X")
+    # Through PAIR (its INSERTs and B's entities on layer 0: NEST): x -5..35, y -100..-96.
+    box_is(near("NEST", 2, 1, "nested"), [-5, -100, 0, 35, -96, 3], "nested")
+    w = " ".join(out["warnings"])
+    check("TEXT x" in w and "INSERT" not in w, f"inserts: the block's TEXT counted, INSERT not unsupported: {out['warnings']}")
+    rc, out = run(tool, "dxf", files["inserts"], "--chord", str(chord), "--layer", "nest")
+    check(rc == 0 and [b["name"] for b in out["bodies"]] == ["NEST"], f"inserts, layer NEST only: {out}")
+    # ezdxf's expansion: the LWPOLYLINE in place, its corners at the bottom and the top.
+    insert = ezdxf.readfile(files["insert_any"]).modelspace().query("INSERT")[0]
+    corners = []
+    for e in insert.virtual_entities():
+        up = ezdxf.math.Vec3(e.dxf.extrusion).normalize() * e.dxf.thickness
+        for x, y in e.get_points("xy"):
+            w = e.ocs().to_wcs((x, y, e.dxf.elevation))
+            corners += [w, w + up]
+    want = [min(p[i] for p in corners) for i in range(3)] + [max(p[i] for p in corners) for i in range(3)]
+    rc, out = run(tool, "dxf", files["insert_any"])
+    if check(rc == 0, f"insert_any: read and checked ({out.get('error', '')})"):
+        b = body(out, "T")
+        check(all(abs(x - y) <= 1e-9 for x, y in zip(b["bbox"], want)), f"insert_any: bbox {b['bbox']} == ezdxf's {want}")
+        # The volume scales by 2 x 3 x 1.5.
+        check(abs(b["volume"] - 9 * 120) <= 1e-9 * 1080, f"insert_any: volume {b['volume']} == 1080")
+    rc, out = run(tool, "dxf", files["insert_loop"])
+    check(rc == 1 and "block 'LOOP' inserts itself" in out.get("error", ""), f"a block inserting itself: {out.get('error')}")
+    rc, out = run(tool, "dxf", files["insert_nope"])
+    check(rc == 1 and "block 'NOPE' is not defined" in out.get("error", ""), f"an undefined block: {out.get('error')}")
 
 
 # ---------------------------------------------------------------- STL files (gmsh)

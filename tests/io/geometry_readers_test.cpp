@@ -443,6 +443,60 @@ TEST(ReadDxf, PolyfaceTetrahedron) {
   EXPECT_NEAR(Volume(r->layers[0].surface), 1.0 / 6, 1e-15);
 }
 
+// A DXF with a BLOCKS section before its ENTITIES.
+std::string DxfWithBlocks(const std::string& blocks, const std::string& entities) {
+  return "0\nSECTION\n2\nBLOCKS\n" + blocks + "0\nENDSEC\n0\nSECTION\n2\nENTITIES\n" + entities +
+         "0\nENDSEC\n0\nEOF\n";
+}
+
+std::string Block(const std::string& name, const std::string& base, const std::string& entities) {
+  return "0\nBLOCK\n2\n" + name + "\n" + base + entities + "0\nENDBLK\n";
+}
+
+// Block U: the unit cube of 3DFACEs on layer 0 (so on the INSERT's layer); block W: U twice,
+// the second 2 along x.
+const std::string kUnitBlocks = Block("U", "10\n0\n20\n0\n30\n0\n", CubeFaces("0")) +
+                                Block("W", "", "0\nINSERT\n2\nU\n0\nINSERT\n2\nU\n10\n2\n");
+
+TEST(ReadDxf, InsertsPlaceBlocksScaledTurnedMirroredAndInGrids) {
+  // On layer A: U scaled (2, -3, 0.5) (mirrored: volume 3, its triangles turned so the
+  // surface stays outward), turned 90 degrees, at (10, 0, 0); a MINSERT of 3 columns x 2 rows
+  // of U 5 and 7 apart. On B: W at (0, 0, 20), so U twice. And one U on layer C in W's row
+  // of 4, the layer filter keeping only C.
+  const std::string entities =
+      "0\nINSERT\n8\nA\n2\nU\n10\n10\n20\n0\n30\n0\n41\n2\n42\n-3\n43\n0.5\n50\n90\n"
+      "0\nINSERT\n8\nA\n2\nu\n10\n0\n20\n100\n70\n3\n71\n2\n44\n5\n45\n7\n"
+      "0\nINSERT\n8\nB\n2\nW\n30\n20\n" + CubeFaces("C");
+  auto r = ReadDxf(DxfWithBlocks(kUnitBlocks, entities), {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->layers.size(), 3u);
+  EXPECT_EQ(r->layers[0].name, "A");
+  EXPECT_EQ(r->layers[1].name, "B");
+  EXPECT_NEAR(Volume(r->layers[0].surface), 3 + 6, 1e-12);  // positive: outward
+  EXPECT_NEAR(Volume(r->layers[1].surface), 2, 1e-12);
+  EXPECT_EQ(r->layers[0].surface.triangle_count(), 7u * 12);
+  // The scaled copy: (x, y, z) -> (2x, -3y, z/2) turned 90 degrees -> (3y, 2x, z/2) + (10, 0, 0).
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (std::size_t v = 0; v < 8; ++v) {
+    lo = lo.cwiseMin(r->layers[0].surface.vertex(v));
+    hi = hi.cwiseMax(r->layers[0].surface.vertex(v));
+  }
+  EXPECT_LT((lo - Eigen::Vector3d(10, 0, 0)).norm(), 1e-12) << lo.transpose();
+  EXPECT_LT((hi - Eigen::Vector3d(13, 2, 0.5)).norm(), 1e-12) << hi.transpose();
+  // The grid's last copy: column 2, row 1 -> (10, 107, 0).
+  const std::size_t last = r->layers[0].surface.vertex_count() - 8;
+  lo = Eigen::Vector3d::Constant(1e300);
+  for (std::size_t v = last; v < last + 8; ++v) lo = lo.cwiseMin(r->layers[0].surface.vertex(v));
+  EXPECT_LT((lo - Eigen::Vector3d(10, 107, 0)).norm(), 1e-12) << lo.transpose();
+
+  DxfOptions only_b;
+  only_b.layer = "b";
+  r = ReadDxf(DxfWithBlocks(kUnitBlocks, entities), only_b);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->layers.size(), 1u);
+  EXPECT_NEAR(Volume(r->layers[0].surface), 2, 1e-12);
+}
+
 TEST(ReadDxf, MalformedUnsupportedEntityIsCountedNotAnError) {
   const std::string d = Dxf("", CubeFaces("A") + "0\nTEXT\n39\nabc\n210\n0\n220\n0\n230\n0\n");
   auto r = ReadDxf(d, {});
@@ -472,6 +526,24 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"zero_radius", Dxf("", "0\nCIRCLE\n40\n0\n39\n1\n"), "the radius (40) must be > 0"},
         BadInput{"flat_outline", Dxf("", "0\nLWPOLYLINE\n70\n1\n39\n1\n10\n0\n20\n0\n10\n1\n20\n0\n10\n2\n20\n0\n"),
                  "LWPOLYLINE entity (line 11): the outline encloses no area"},
+        BadInput{"insert_undefined", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n5\n1F\n2\nV\n"),
+                 "INSERT entity (handle 1F, line 207): block 'V' is not defined in the BLOCKS section"},
+        BadInput{"insert_unnamed", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n10\n1\n"), "no block name (group 2)"},
+        BadInput{"insert_itself", DxfWithBlocks(Block("L", "", "0\nINSERT\n2\nM\n") + Block("M", "", "0\nINSERT\n2\nL\n"),
+                                                "0\nINSERT\n2\nL\n"),
+                 "block 'L' inserts itself (through the blocks L > M)"},
+        BadInput{"insert_zero_scale", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n2\nU\n42\n0\n"),
+                 "a scale factor (41/42/43) is zero"},
+        BadInput{"insert_negative_rows", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n2\nU\n71\n-1\n"),
+                 "MINSERT of 1 columns x -1 rows"},
+        BadInput{"insert_too_many_copies", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n2\nU\n70\n1000\n71\n1000\n"),
+                 "the copies at most 100000"},
+        // 100,000 copies of W (24 triangles): 2.4M triangles, then 10 of those: over 20M, refused
+        // before they are made.
+        BadInput{"insert_too_many_triangles",
+                 DxfWithBlocks(kUnitBlocks + Block("G", "", "0\nINSERT\n2\nW\n70\n1000\n71\n100\n"),
+                               "0\nINSERT\n2\nG\n70\n10\n"),
+                 "the INSERTs would make more than 20000000 triangles (10 copies of 2400000 of block 'G')"},
         BadInput{"binary_truncated", std::string("AutoCAD Binary DXF\r\n\x1a\0", 22) + std::string("\0\0SECT", 6),
                  "unterminated string"}),
     [](const auto& info) { return info.param.name; });
