@@ -306,6 +306,11 @@ Result<ImproveOptions> ImproveOptionsFromProto(const v1::MeshRequest& request, c
                              detail::Num(out.target_min_sj) + " (quality.targetMinSj; or set quality.polish to POLISH_OFF)");
     }
     out.polish_target = pt;
+  } else if (q.polish() == v1::QualityOptions::POLISH_ALWAYS && out.polish_target <= out.target_min_sj) {
+    // Asked for, the polish must be able to run: the default target is not above this one.
+    return InvalidArgument("quality.polishTargetMinSj: the default " + detail::Num(out.polish_target) +
+                           " is not above the target " + detail::Num(out.target_min_sj) +
+                           " (quality.targetMinSj) with quality.polish POLISH_ALWAYS: give a polishTargetMinSj above it");
   }
   return out;
 }

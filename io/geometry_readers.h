@@ -100,11 +100,16 @@ struct DxfRead {
 //                           the INSERT's layer (the layer filter applies to that); mirroring
 //                           scales turn the triangles; the chord tolerance is divided by the
 //                           largest scale; blocks nest (INSERTs inside blocks). A block's
-//                           outlines nest as holes among themselves only. Errors: an
-//                           undefined or unnamed block, a block that inserts itself, nesting
-//                           deeper than 16, a zero scale, MINSERT counts below 1 or over
-//                           100,000 copies, and more than 20,000,000 triangles made by
-//                           INSERTs in all (checked before the copies are made).
+//                           outlines nest as holes among themselves only. A block is read
+//                           once per layer and tolerance, however often it is placed.
+//                           Skipped with a warning naming the INSERT: an undefined or
+//                           unnamed block, a zero scale, MINSERT counts below 1. Errors: a
+//                           block that inserts itself, nesting deeper than 16, more than
+//                           100,000 copies, more than 20,000,000 triangles or 60,000,000
+//                           vertices made by INSERTs in all (checked before the copies are
+//                           made), more than 10,000,000 entities read in blocks, a copy
+//                           outside the finite range. A block's base point is read only
+//                           where it is inserted.
 // Everything else (TEXT, ATTRIB, LINE, ARC, open or flat polylines, CIRCLE without thickness,
 // SOLID, 3DSOLID, ...) is counted by type in one warning, inside blocks too. A file with no supported
 // entity (on the chosen layer) is an error that says what it held.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <string>
@@ -410,11 +411,15 @@ double InsunitsToMm(int u, bool& known) {
   return known ? kMm[u] : 1.0;
 }
 
-// INSERT limits (io/geometry_readers.h): nesting depth, copies of one (MINSERT) INSERT, and the
-// triangles all INSERTs of one file may make (checked before the copies are made).
+// INSERT limits (io/geometry_readers.h): nesting depth, copies of one (MINSERT) INSERT, the
+// triangles and vertices all INSERTs of one file may make (checked before the copies are
+// made), and the entities read inside blocks (each block is read once per layer and
+// tolerance, so this bounds the time of blocks nested many ways).
 constexpr std::size_t kMaxInsertDepth = 16;
 constexpr long long kMaxInsertCopies = 100'000;
 constexpr std::size_t kMaxInsertedTriangles = 20'000'000;
+constexpr std::size_t kMaxInsertedVertices = 3 * kMaxInsertedTriangles;
+constexpr std::size_t kMaxBlockEntities = 10'000'000;
 
 struct Reader {
   Reader(const Groups& g, const DxfOptions& o, const std::string& s) : gs(g), opt(o), src(s) {}
@@ -429,20 +434,32 @@ struct Reader {
   std::size_t fans = 0;
   std::string first_fan;
 
-  // Blocks (the BLOCKS section) by upper-case name: their entities' group range and base point.
+  // Blocks (the BLOCKS section) by upper-case name: their BLOCK entity and entities' groups.
   struct Block {
     std::string name;         // as written
+    std::size_t header;       // the group of its BLOCK entity (its base point is read when used)
     std::size_t begin, end;   // the groups of its entities: [begin, end), end at its ENDBLK
-    Eigen::Vector3d base;     // the base point (10/20/30): the INSERT's point maps to it
   };
-  std::map<std::string, Block> own_blocks;                // filled by Run
-  const std::map<std::string, Block>* blocks = &own_blocks;  // a block's reader: its top reader's
+  // A block read into bodies in block coordinates, for one layer-0 layer and tolerance.
+  struct ReadBlock {
+    std::vector<DxfLayer> layers;  // only layers with triangles
+    std::map<std::string, std::size_t> unsupported, other_layers;
+    std::size_t fans = 0, holes_made = 0;
+    std::string first_fan;
+    bool capped = false;
+  };
+  // What every reader of one file shares (the top reader's): the blocks, the blocks read so
+  // far, and the budgets' counts.
+  struct Shared {
+    std::map<std::string, Block> blocks;
+    std::map<std::string, ReadBlock> read;  // key: block, layer-0 layer, tolerance
+    std::size_t triangles = 0, vertices = 0, block_entities = 0;
+  };
+  Shared own_shared;
+  Shared* shared = &own_shared;
   // Inside a block: the entities on layer 0 take the INSERT's layer (as in CAD programs).
   std::string layer0_as;
   std::vector<std::string> inserting;  // the blocks being expanded, outermost first (upper case)
-  // Triangles made by INSERTs so far, shared by every reader of one file (the top reader's).
-  std::size_t own_inserted = 0;
-  std::size_t* inserted = &own_inserted;
 
   // The group range of one entity: [begin, end).
   struct Entity {
@@ -844,6 +861,10 @@ struct Reader {
         continue;
       }
       const std::string type = TypeAt(i);
+      if (!inserting.empty() && ++shared->block_entities > kMaxBlockEntities)
+        return InvalidArgument(src + ": " + gs.Place(g[i].where) + ": the INSERTs read more than " +
+                               std::to_string(kMaxBlockEntities) + " entities in blocks (blocks nested many ways: " +
+                               Joined(inserting) + ")");
       Entity e{i, EntityEnd(i), type};
       const bool supported = type == "3DFACE" || type == "LWPOLYLINE" || type == "POLYLINE" || type == "CIRCLE" ||
                              type == "MESH" || type == "INSERT";
@@ -889,41 +910,41 @@ struct Reader {
     return {};
   }
 
-  // The BLOCKS section: each BLOCK's name, base point and entities (up to its ENDBLK).
-  Status IndexBlocks(std::size_t i, std::size_t end) {
+  // The BLOCKS section: each BLOCK's name and entities (up to its ENDBLK). The first block
+  // of a name counts, as in CAD programs.
+  void IndexBlocks(std::size_t i, std::size_t end) {
     const auto& g = gs.g;
     while (i < end) {
       if (g[i].code != 0 || TypeAt(i) != "BLOCK") {
         ++i;
         continue;
       }
-      Entity e{i, EntityEnd(i), "BLOCK"};
-      Block b{"", e.end, e.end, Eigen::Vector3d::Zero()};
-      for (std::size_t k = e.begin + 1; k < e.end; ++k) {
-        const int code = g[k].code;
-        if (code == 2) {
-          b.name = std::string(detail::Trim(g[k].value));
-        } else if (code == 10 || code == 20 || code == 30) {
-          auto d = Num_(e, k);
-          if (!d) return d.error();
-          b.base[code / 10 - 1] = *d;
-        }
-      }
-      std::size_t j = e.end;
-      while (j < end && !(g[j].code == 0 && TypeAt(j) == "ENDBLK")) ++j;
+      Block b{"", i, EntityEnd(i), EntityEnd(i)};
+      for (std::size_t k = i + 1; k < b.begin; ++k)
+        if (g[k].code == 2) b.name = std::string(detail::Trim(g[k].value));
+      std::size_t j = b.begin;
+      while (j < end && !(g[j].code == 0 && (TypeAt(j) == "ENDBLK" || TypeAt(j) == "BLOCK"))) ++j;
       b.end = j;
-      if (!b.name.empty()) own_blocks.emplace(Upper(b.name), std::move(b));  // the first of a name
+      if (!b.name.empty()) shared->blocks.emplace(Upper(b.name), std::move(b));
       i = j;
     }
+  }
+
+  // A warning for an INSERT that places nothing, naming it.
+  Status SkipInsert(const Entity& e, const std::string& why) {
+    out.warnings.push_back(Describe(e) + ": " + why + ": skipped");
     return {};
   }
 
   // INSERT (and MINSERT's rows x columns): the block's bodies, transformed. A block reader
   // reads the block's entities into bodies in block coordinates (its layer-0 entities on the
-  // INSERT's layer; its outlines nest as holes among themselves), then every copy is put in
-  // place: p -> OCS(extrusion) (point + R(rotation) (column, row offset) + R(rotation)
-  // S(41, 42, 43) (p - base)), the triangles turned where the scales mirror. The chord
-  // tolerance inside is divided by the largest scale, so the chords keep it after scaling.
+  // INSERT's layer; its outlines nest as holes among themselves), once per layer and
+  // tolerance; then every copy is put in place: p -> OCS(extrusion) (point + R(rotation)
+  // (column, row offset) + R(rotation) S(41, 42, 43) (p - base)), the triangles turned where
+  // the scales mirror. The chord tolerance inside is divided by the largest scale, so the
+  // chords keep it after scaling. An INSERT that cannot place anything (an undefined block, a
+  // zero scale, no copies) is skipped with a warning: where its bodies were needed, the
+  // missing layer says so.
   Status Insert(const Entity& e) {
     std::string name;
     Eigen::Vector3d at = Eigen::Vector3d::Zero(), scale = Eigen::Vector3d::Ones();
@@ -948,43 +969,58 @@ struct Reader {
       }
     }
     const std::string key = Upper(name);
-    const auto it = blocks->find(key);
-    if (name.empty()) return Bad(e, "no block name (group 2)");
-    if (it == blocks->end()) return Bad(e, "block '" + name + "' is not defined in the BLOCKS section");
+    const auto it = shared->blocks.find(key);
+    if (name.empty()) return SkipInsert(e, "no block name (group 2)");
+    if (it == shared->blocks.end()) return SkipInsert(e, "block '" + name + "' is not defined in the BLOCKS section");
+    if (!(scale.cwiseAbs().minCoeff() > 0))
+      return SkipInsert(e, "a scale factor (41/42/43) is zero: " + Num(scale.x()) + ", " + Num(scale.y()) + ", " +
+                               Num(scale.z()));
+    if (columns < 1 || rows < 1)
+      return SkipInsert(e, "MINSERT of " + std::to_string(columns) + " columns x " + std::to_string(rows) + " rows");
     if (std::find(inserting.begin(), inserting.end(), key) != inserting.end())
       return Bad(e, "block '" + name + "' inserts itself (through the blocks " + Joined(inserting) + ")");
     if (inserting.size() >= kMaxInsertDepth)
       return Bad(e, "INSERTs nested deeper than " + std::to_string(kMaxInsertDepth) + " blocks (" + Joined(inserting) + ")");
-    if (!(scale.cwiseAbs().minCoeff() > 0))
-      return Bad(e, "a scale factor (41/42/43) is zero: " + Num(scale.x()) + ", " + Num(scale.y()) + ", " + Num(scale.z()));
-    if (columns < 1 || rows < 1 || columns > kMaxInsertCopies || rows > kMaxInsertCopies / columns)
+    if (columns > kMaxInsertCopies || rows > kMaxInsertCopies / columns)
       return Bad(e, "MINSERT of " + std::to_string(columns) + " columns x " + std::to_string(rows) +
-                        " rows: each must be >= 1 and the copies at most " + std::to_string(kMaxInsertCopies));
+                        " rows: more than " + std::to_string(kMaxInsertCopies) + " copies");
     const Block& block = it->second;
-    Reader inner(gs, opt, src);
-    inner.tess = tess;
-    inner.tess.tol = tess.tol / scale.cwiseAbs().maxCoeff();
-    inner.blocks = blocks;
-    inner.inserted = inserted;
-    inner.layer0_as = e.layer;
-    inner.inserting = inserting;
-    inner.inserting.push_back(key);
-    if (auto s = inner.Entities(block.begin, block.end); !s) return s;
-    inner.BuildPrisms();
+    Entity header{block.header, block.begin, "BLOCK"};
+    Eigen::Vector3d base = Eigen::Vector3d::Zero();
+    for (std::size_t k = block.header + 1; k < block.begin; ++k) {
+      const int code = gs.g[k].code;
+      if (code == 10 || code == 20 || code == 30) {
+        auto d = Num_(header, k);
+        if (!d) return d.error();
+        base[code / 10 - 1] = *d;
+      }
+    }
+    const double tol = tess.tol / scale.cwiseAbs().maxCoeff();
+    auto got = ReadBlockOnce(block, key, e.layer, tol);
+    if (!got) return got.error();
+    const ReadBlock& inner = **got;
     for (const auto& [k, n] : inner.unsupported) unsupported[k] += n;
     for (const auto& [k, n] : inner.other_layers) other_layers[k] += n;
     if (inner.fans > 0 && fans == 0) first_fan = inner.first_fan + " in block '" + block.name + "'";
     fans += inner.fans;
     holes_made += inner.holes_made;
-    tess.capped = tess.capped || inner.tess.capped;
-    // The budget, before the copies take memory.
+    tess.capped = tess.capped || inner.capped;
+    // The budgets, before the copies take memory.
     const auto copies = static_cast<std::size_t>(columns * rows);
-    std::size_t triangles = 0;
-    for (const DxfLayer& l : inner.out.layers) triangles += l.surface.triangle_count();
-    if (triangles > 0 && copies > (kMaxInsertedTriangles - *inserted) / triangles)
-      return Bad(e, "the INSERTs would make more than " + std::to_string(kMaxInsertedTriangles) + " triangles (" +
-                        std::to_string(copies) + " copies of " + std::to_string(triangles) + " of block '" + block.name + "')");
-    *inserted += copies * triangles;
+    std::size_t triangles = 0, vertices = 0;
+    for (const DxfLayer& l : inner.layers) {
+      triangles += l.surface.triangle_count();
+      vertices += l.surface.vertex_count();
+    }
+    if (triangles == 0) return {};
+    if (copies > (kMaxInsertedTriangles - shared->triangles) / triangles ||
+        copies > (kMaxInsertedVertices - shared->vertices) / vertices)
+      return Bad(e, "the INSERTs would make more than " + std::to_string(kMaxInsertedTriangles) + " triangles or " +
+                        std::to_string(kMaxInsertedVertices) + " vertices (" + std::to_string(copies) + " copies of " +
+                        std::to_string(triangles) + " triangles, " + std::to_string(vertices) + " vertices of block '" +
+                        block.name + "')");
+    shared->triangles += copies * triangles;
+    shared->vertices += copies * vertices;
     const Ocs o = MakeOcs(e.extrusion);
     Eigen::Matrix3d ocs;
     ocs << o.ax, o.ay, o.az;
@@ -994,18 +1030,53 @@ struct Reader {
     for (long long r = 0; r < rows; ++r)
       for (long long c = 0; c < columns; ++c) {
         const Eigen::Vector3d place = at + turn * Eigen::Vector3d(c * column_spacing, r * row_spacing, 0);
-        const Eigen::Vector3d shift = ocs * place - linear * block.base;
-        for (const DxfLayer& l : inner.out.layers) {
+        const Eigen::Vector3d shift = ocs * place - linear * base;
+        for (const DxfLayer& l : inner.layers) {
           TriangleSurface& dst = Layer(l.name, l.entities);
-          const auto base = static_cast<std::uint32_t>(dst.vertex_count());
-          for (std::size_t v = 0; v < l.surface.vertex_count(); ++v) dst.add_vertex(linear * l.surface.vertex(v) + shift);
+          const auto first = static_cast<std::uint32_t>(dst.vertex_count());
+          for (std::size_t v = 0; v < l.surface.vertex_count(); ++v) {
+            const Eigen::Vector3d q = linear * l.surface.vertex(v) + shift;
+            if (!q.allFinite())
+              return Bad(e, "copy (column " + std::to_string(c) + ", row " + std::to_string(r) + ") of block '" +
+                                block.name + "' lands outside the finite range (its scale, spacing or point)");
+            dst.add_vertex(q);
+          }
           const auto& t = l.surface.triangles;
           for (std::size_t k = 0; k + 2 < t.size(); k += 3)
-            if (mirrored) dst.add_triangle(base + t[k], base + t[k + 2], base + t[k + 1]);
-            else dst.add_triangle(base + t[k], base + t[k + 1], base + t[k + 2]);
+            if (mirrored) dst.add_triangle(first + t[k], first + t[k + 2], first + t[k + 1]);
+            else dst.add_triangle(first + t[k], first + t[k + 1], first + t[k + 2]);
         }
       }
     return {};
+  }
+
+  // `block` read in block coordinates with its layer-0 entities on `layer` and chord
+  // tolerance `tol`: from the shared cache, or read now by a block reader.
+  Result<const ReadBlock*> ReadBlockOnce(const Block& block, const std::string& key, const std::string& layer, double tol) {
+    char t[32];
+    std::snprintf(t, sizeof t, "%a", tol);
+    const std::string id = key + '\n' + Upper(layer) + '\n' + t;
+    if (auto f = shared->read.find(id); f != shared->read.end()) return &f->second;
+    Reader inner(gs, opt, src);
+    inner.tess = tess;
+    inner.tess.tol = tol;
+    inner.shared = shared;
+    inner.layer0_as = layer;
+    inner.inserting = inserting;
+    inner.inserting.push_back(key);
+    if (auto s = inner.Entities(block.begin, block.end); !s) return s.error();
+    inner.BuildPrisms();
+    ReadBlock rb;
+    for (DxfLayer& l : inner.out.layers)
+      if (l.surface.triangle_count() > 0) rb.layers.push_back(std::move(l));
+    for (std::string& w : inner.out.warnings) out.warnings.push_back(std::move(w));  // skipped INSERTs inside
+    rb.unsupported = std::move(inner.unsupported);
+    rb.other_layers = std::move(inner.other_layers);
+    rb.fans = inner.fans;
+    rb.first_fan = inner.first_fan;
+    rb.holes_made = inner.holes_made;
+    rb.capped = inner.tess.capped;
+    return &shared->read.emplace(id, std::move(rb)).first->second;
   }
 
   static std::string Joined(const std::vector<std::string>& names) {
@@ -1031,8 +1102,8 @@ struct Reader {
     for (std::size_t i = 0; i < g.size(); ++i)
       if (g[i].code == 0 && TypeAt(i) == "SECTION" && section_name(i) == "BLOCKS") {
         const std::size_t j = section_end(i);
-        if (auto s = IndexBlocks(i + 1, j); !s) return s;
-        i = j;
+        IndexBlocks(i + 1, j);
+        i = j - 1;  // a SECTION that ended it is looked at next
       }
     std::size_t i = 0;
     while (i < g.size()) {
@@ -1103,6 +1174,8 @@ struct Reader {
                             "POLYLINE with thickness, CIRCLE with thickness, INSERT of a block holding them)";
       if (!opt.layer.empty()) m += " on layer '" + opt.layer + "'";
       m += what.empty() ? "" : "; found " + what;
+      for (const std::string& w : out.warnings)  // INSERTs that placed nothing
+        if (w.size() > 9 && w.compare(w.size() - 9, 9, ": skipped") == 0) m += "; " + w;
       if (!opt.layer.empty() && !other_layers.empty()) {
         std::size_t count = 0;
         for (const auto& kv : other_layers) count += kv.second;

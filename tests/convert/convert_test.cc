@@ -332,6 +332,11 @@ TEST(ImproveOptionsFromProto, ThePolishAndItsTargetOrTheDefaults) {
       {R"({"polishTargetMinSj": 0.7})", Polish::kOff, 0, "quality.polishTargetMinSj"},
       {R"({"polishTargetMinSj": "NaN"})", Polish::kOff, 0, "quality.polishTargetMinSj"},
       {R"({"polish": 7})", Polish::kOff, 0, "quality.polish"},
+      // Asked for, with the default polish target not above the target: it could not run.
+      {R"({"polish": "POLISH_ALWAYS", "targetMinSj": 0.55})", Polish::kOff, 0, "quality.polishTargetMinSj"},
+      {R"({"polish": "POLISH_ALWAYS", "targetMinSj": 0.55, "polishTargetMinSj": 0.6})", Polish::kAlways, 0.6, nullptr},
+      // Not asked for: the default polish just does not apply.
+      {R"({"targetMinSj": 0.55})", Polish::kWithCurvedSurfaces, 0.5, nullptr},
   };
   for (const Case& c : cases) {
     const std::string json = Ecore("\"name\": \"e-core over a plate\",",

@@ -458,6 +458,62 @@ std::string Block(const std::string& name, const std::string& base, const std::s
 const std::string kUnitBlocks = Block("U", "10\n0\n20\n0\n30\n0\n", CubeFaces("0")) +
                                 Block("W", "", "0\nINSERT\n2\nU\n0\nINSERT\n2\nU\n10\n2\n");
 
+// A MESH entity on layer 0 with `n` vertices (on a line) and one triangle of the first three.
+std::string ManyVertexMesh(int n) {
+  std::string m = "0\nMESH\n8\n0\n92\n" + std::to_string(n) + "\n";
+  for (int i = 0; i < n; ++i) m += "10\n" + std::to_string(i) + "\n20\n" + std::to_string(i * i % 7) + "\n30\n0\n";
+  return m + "93\n4\n90\n3\n90\n0\n90\n1\n90\n2\n";
+}
+
+TEST(ReadDxf, BlocksNestedManyWaysAreReadOnce) {
+  // B0 the unit cube; Bk two INSERTs of B(k-1), at 0 and 2^k along x: 2^12 cubes apart.
+  std::string blocks = Block("B0", "", CubeFaces("0"));
+  for (int k = 1; k <= 12; ++k)
+    blocks += Block("B" + std::to_string(k), "",
+                    "0\nINSERT\n2\nB" + std::to_string(k - 1) + "\n0\nINSERT\n2\nB" + std::to_string(k - 1) +
+                        "\n10\n" + std::to_string(1 << k) + "\n");
+  auto r = ReadDxf(DxfWithBlocks(blocks, "0\nINSERT\n8\nA\n2\nB12\n"), {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->layers.size(), 1u);
+  EXPECT_EQ(r->layers[0].surface.triangle_count(), 12u << 12);
+  EXPECT_NEAR(Volume(r->layers[0].surface), 1 << 12, 1e-9);
+  // Four INSERTs of the block below, 16 deep, of nothing but LINEs: 4^16 reads if each
+  // INSERT read its block again; once per block, it ends at once, saying what it found.
+  blocks = Block("E0", "", "0\nLINE\n10\n0\n11\n1\n");
+  for (int k = 1; k < 16; ++k) {
+    std::string four;
+    for (int j = 0; j < 4; ++j) four += "0\nINSERT\n2\nE" + std::to_string(k - 1) + "\n";
+    blocks += Block("E" + std::to_string(k), "", four);
+  }
+  r = ReadDxf(DxfWithBlocks(blocks, "0\nINSERT\n2\nE15\n"), {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Has(r.error().message, "no supported entity")) << r.error().message;
+  EXPECT_TRUE(Has(r.error().message, "found LINE x")) << r.error().message;
+}
+
+TEST(ReadDxf, InsertsThatPlaceNothingAreSkippedWithAWarning) {
+  // Beside a body: an undefined block, a zero scale, no rows; and a block never inserted
+  // whose base point is not a number (blocks are read only where inserted).
+  const std::string blocks = kUnitBlocks + Block("BAD", "10\nabc\n", CubeFaces("0"));
+  const std::string entities = CubeFaces("A") + "0\nINSERT\n5\n2B\n8\nA\n2\nNOPE\n" +
+                               "0\nINSERT\n8\nA\n2\nU\n43\n0\n0\nINSERT\n8\nA\n2\nU\n71\n0\n";
+  auto r = ReadDxf(DxfWithBlocks(blocks, entities), {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->layers.size(), 1u);
+  EXPECT_NEAR(Volume(r->layers[0].surface), 1, 1e-12);
+  std::string all;
+  for (const std::string& w : r->warnings) all += w + "\n";
+  EXPECT_TRUE(Has(all, "INSERT entity (handle 2B, line")) << all;
+  EXPECT_TRUE(Has(all, "block 'NOPE' is not defined in the BLOCKS section: skipped")) << all;
+  EXPECT_TRUE(Has(all, "a scale factor (41/42/43) is zero: 1, 1, 0: skipped")) << all;
+  EXPECT_TRUE(Has(all, "MINSERT of 1 columns x 0 rows: skipped")) << all;
+  // Inserted, the bad base point is an error naming the block's line.
+  r = ReadDxf(DxfWithBlocks(blocks, "0\nINSERT\n2\nBAD\n"), {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Has(r.error().message, "BLOCK entity")) << r.error().message;
+  EXPECT_TRUE(Has(r.error().message, "invalid or non-finite number 'abc'")) << r.error().message;
+}
+
 TEST(ReadDxf, InsertsPlaceBlocksScaledTurnedMirroredAndInGrids) {
   // On layer A: U scaled (2, -3, 0.5) (mirrored: volume 3, its triangles turned so the
   // surface stays outward), turned 90 degrees, at (10, 0, 0); a MINSERT of 3 columns x 2 rows
@@ -537,13 +593,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"insert_negative_rows", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n2\nU\n71\n-1\n"),
                  "MINSERT of 1 columns x -1 rows"},
         BadInput{"insert_too_many_copies", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n2\nU\n70\n1000\n71\n1000\n"),
-                 "the copies at most 100000"},
+                 "MINSERT of 1000 columns x 1000 rows: more than 100000 copies"},
         // 100,000 copies of W (24 triangles): 2.4M triangles, then 10 of those: over 20M, refused
         // before they are made.
         BadInput{"insert_too_many_triangles",
                  DxfWithBlocks(kUnitBlocks + Block("G", "", "0\nINSERT\n2\nW\n70\n1000\n71\n100\n"),
                                "0\nINSERT\n2\nG\n70\n10\n"),
-                 "the INSERTs would make more than 20000000 triangles (10 copies of 2400000 of block 'G')"},
+                 "the INSERTs would make more than 20000000 triangles or 60000000 vertices (10 copies of 2400000 "
+                 "triangles, 4800000 vertices of block 'G')"},
+        // A MESH of one triangle and 1,000 vertices, 100,000 times: 100M vertices.
+        BadInput{"insert_too_many_vertices", DxfWithBlocks(Block("V", "", ManyVertexMesh(1000)), "0\nINSERT\n2\nV\n70\n1000\n71\n100\n"),
+                 "(100000 copies of 1 triangles, 1000 vertices of block 'V')"},
+        BadInput{"insert_non_finite", DxfWithBlocks(kUnitBlocks, "0\nINSERT\n2\nU\n70\n3\n44\n1e308\n"),
+                 "copy (column 2, row 0) of block 'U' lands outside the finite range"},
         BadInput{"binary_truncated", std::string("AutoCAD Binary DXF\r\n\x1a\0", 22) + std::string("\0\0SECT", 6),
                  "unterminated string"}),
     [](const auto& info) { return info.param.name; });
