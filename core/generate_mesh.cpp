@@ -150,6 +150,45 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   const bool judge_improved = options.fit_attempt_choice == FitAttemptChoice::kByImprovedMesh &&
                               options.fit.untangling == Untangling::kPoorHexes && !options.fit.retries.empty() &&
                               UsesGeneralMethod(recognition.solids);
+  // RestoreFeatureNodes on `a`'s released nodes with `bar` (the improvement runs to the target,
+  // no polish), its figures added to `a`'s; `a`'s released nodes are those still off after it.
+  auto restore = [&](HexMesh& m, FittedAndImproved& a, double bar, const SurfaceSlides& slides,
+                     const RunContext& ctx) -> Status {
+    RestoreOptions ro;
+    ro.bar = bar;
+    ro.improve = options.improve;
+    ro.improve.polish = Polish::kOff;
+    auto r = RestoreFeatureNodes(m, a.fit.released_nodes, ro, ctx, &slides);
+    if (!r) return r.error();
+    if (a.restore.rounds == 0) {  // the first call: the fit's released nodes
+      a.restore.tried = r->tried;
+      a.restore.min_sj_before = r->min_sj_before;
+      a.restore.min_sj_after = r->min_sj_after;
+      a.restore.hexes_below_target_after = r->hexes_below_target_after;
+    }
+    a.restore.restored += r->restored;
+    a.restore.rounds += r->rounds;
+    a.restore.nodes_moved += r->nodes_moved;
+    a.restore.seconds += r->seconds;
+    if (r->restored > 0) {
+      // The kept round's figures are the stage's: it ends with them.
+      a.restore.min_sj_after = r->min_sj_after;
+      a.restore.hexes_below_target_after = r->hexes_below_target_after;
+      std::vector<ReleasedFeatureNode> still;  // the nodes not at their edge points
+      for (const ReleasedFeatureNode& n : a.fit.released_nodes)
+        if (m.node(n.node) != n.on_edge) still.push_back(n);
+      a.fit.released_nodes = std::move(still);
+      a.fit.feature_nodes_released = a.fit.released_nodes.size();
+      a.fit.features_held = a.fit.feature_nodes_released == 0;
+      a.improve.min_sj_after = r->min_sj_after;
+      a.improve.hexes_below_target_after = r->hexes_below_target_after;
+      a.improve.nodes_moved += r->nodes_moved + r->restored;
+    }
+    ctx.note(LogLevel::kInfo, "restore: " + std::to_string(r->restored) + " of " + std::to_string(r->tried) +
+                                  " nodes back on their sharp edges (" + std::to_string(r->rounds) + " rounds, bar " +
+                                  Fixed(bar) + ")");
+    return Status();
+  };
   // One fit of `m` with `fit`, the improvement stage and the released nodes put back, with
   // `ctx` (the caller's, or that of an attempt run ahead). Thread-safe: it reads the shared
   // model, recognition and options and writes only `m` and its result.
@@ -174,30 +213,10 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     auto improved = ImproveQuality(m, to_target, ctx, &slides);
     if (!improved) return improved.error();
     out.improve = improved.value();
-    if (options.restore_features == RestoreFeatures::kAfterImprove && !out.fit.released_nodes.empty()) {
+    if (options.restore_features != RestoreFeatures::kOff && !out.fit.released_nodes.empty()) {
       // The nodes the fit let off sharp edges, back onto them where the improvement stage
       // then keeps the hexes at the bar.
-      RestoreOptions ro;
-      ro.bar = fit.retry_below;
-      ro.improve = to_target;
-      auto r = RestoreFeatureNodes(m, out.fit.released_nodes, ro, ctx, &slides);
-      if (!r) return r.error();
-      out.restore = *r;
-      if (out.restore.restored > 0) {
-        // The kept round's figures are the stage's: it ends with them.
-        std::vector<ReleasedFeatureNode> still;  // the nodes not at their edge points
-        for (const ReleasedFeatureNode& n : out.fit.released_nodes)
-          if (m.node(n.node) != n.on_edge) still.push_back(n);
-        out.fit.released_nodes = std::move(still);
-        out.fit.feature_nodes_released = out.fit.released_nodes.size();
-        out.fit.features_held = out.fit.feature_nodes_released == 0;
-        out.improve.min_sj_after = out.restore.min_sj_after;
-        out.improve.hexes_below_target_after = out.restore.hexes_below_target_after;
-        out.improve.nodes_moved += out.restore.nodes_moved + out.restore.restored;
-      }
-      ctx.note(LogLevel::kInfo, "restore: " + std::to_string(out.restore.restored) + " of " +
-                                    std::to_string(out.restore.tried) + " nodes back on their sharp edges (" +
-                                    std::to_string(out.restore.rounds) + " rounds)");
+      if (Status s = restore(m, out, fit.retry_below, slides, ctx); !s) return s.error();
     }
     // The polish's curved surfaces are the 3D method's only: on the 2.5D method's walls it
     // would cost more than it gives (ImproveOptions::polish).
@@ -205,6 +224,21 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                   UsesGeneralMethod(recognition.solids) ? &slides : nullptr);
     if (!polished) return polished.error();
     out.improve = polished.value();
+    if (options.restore_features == RestoreFeatures::kAfterImproveAndPolish && out.improve.polished &&
+        !out.fit.released_nodes.empty() && out.improve.min_sj_after >= options.improve.target_min_sj) {
+      // The polish raised the hexes around the nodes still off their edges: once more, each
+      // back where the hexes then stay at the bar, and the polish again (it holds the hexes
+      // at or above the target and raises the others). Before the judge, which sees it.
+      const std::uint64_t restored_before = out.restore.restored;
+      if (Status s = restore(m, out, fit.retry_below, slides, ctx); !s) return s.error();
+      if (out.restore.restored > restored_before) {
+        const double before_polish = out.improve.min_sj_before_polish;
+        auto again = PolishQuality(m, options.improve, out.improve, ctx, &slides);
+        if (!again) return again.error();
+        out.improve = again.value();
+        out.improve.min_sj_before_polish = before_polish;
+      }
+    }
     if (judge_improved) {
       const std::vector<double> sj = ScaledJacobians(m);
       out.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));

@@ -186,7 +186,13 @@ enum class ExtrudedRefit {
 enum class RestoreFeatures {
   kOff,           // they stay where the fit left them, on the faces beside their edges
   kAfterImprove,  // back onto their edges where the improvement stage then keeps every hex at
-                  // or above FitOptions::retry_below (RestoreFeatureNodes; default)
+                  // or above FitOptions::retry_below (RestoreFeatureNodes)
+  // The same, and once more after the polish (ImproveOptions::polish) for the nodes still off,
+  // when the polish ran and left no hex below the target: the polish raised their hexes, so
+  // more can go back at the same bar; then the polish again. In each 3D-method attempt, before
+  // it is judged (default). The 117 tilted cylinders: 26 -> 18 rim nodes off (case 67 13 -> 9,
+  // case 53 2 -> 0 after 11 attempts instead of 17; bench/results/2026-12-21-restore-after-polish.txt).
+  kAfterImproveAndPolish,
 };
 
 // How GenerateMesh chooses among the 3D method's fit attempts (FitOptions::retries).
@@ -195,8 +201,9 @@ enum class FitAttemptChoice {
   // made before 2026-12-21; the kept attempt is then improved and restored as below).
   kByFittedMesh,
   // Each attempt is improved (ImproveQuality, to the target), its released rim nodes put back
-  // (RestoreFeatureNodes, with restore_features kAfterImprove) and then polished
-  // (PolishQuality, ImproveOptions::polish) before it is judged, by the same
+  // (RestoreFeatureNodes, unless restore_features is kOff) and then polished
+  // (PolishQuality, ImproveOptions::polish; then restored and polished once more, as
+  // restore_features says) before it is judged, by the same
   // order as FitBoundaries' (fewest inverted hexes, then reaching FitOptions::retry_below, then
   // the fewest places off the sharp edges: edge nodes off and staircase turns cut, then the
   // highest minimum). The retries stop at the first that reaches
@@ -230,7 +237,7 @@ struct GenerateOptions {
   // were fitted again: bench/tilted_cylinders.py --along-z --random 40 --seed 6 kept two
   // cylinders at 0.121 and 0.191 that the second fit takes to 0.37).
   double extruded_refit_below = 0.3;
-  RestoreFeatures restore_features = RestoreFeatures::kAfterImprove;
+  RestoreFeatures restore_features = RestoreFeatures::kAfterImproveAndPolish;
   FitAttemptChoice fit_attempt_choice = FitAttemptChoice::kByImprovedMesh;
   // With kByImprovedMesh, how many of the 3D method's attempts run at once: while the one
   // taken next runs, the one the judge would take after it (if that one changed nothing) runs

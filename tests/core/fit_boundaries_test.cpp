@@ -1029,6 +1029,50 @@ TEST(FitBoundaries, LocalPillowsAtCutTurnsPutTheRimsBackOnMeshEdges) {
   ExpectTheIssuesBars(with_turns->mesh, m, c);
 }
 
+// A cylinder's mesh meets the fit's bars, counted here from the mesh: no hex inverted, none
+// below 0.3 (and the report's minimum the mesh's), conforming, the interface on the surface.
+void ExpectTheFitsBars(const MeshResult& r, const Model& m, const Cylinder& c) {
+  double worst = 1.0;
+  EXPECT_EQ(Inverted(r.mesh, &worst), 0u);
+  EXPECT_GE(worst, 0.3);
+  EXPECT_NEAR(r.quality.scaled_jacobian.min, worst, 1e-12);
+  EXPECT_EQ(testing::CheckConformity(r.mesh, m.domain.box), "");
+  EXPECT_LE(FarthestInterfaceNode(r.mesh, c), 0.01);
+}
+
+// The README's tilted cylinder with the attempt GenerateMesh keeps of all its retries (the
+// tenth retry, after the first attempt): after the improvement stage and RestoreFeatureNodes
+// some rim nodes stay off their rims. The polish raises their hexes, and restoring them once
+// more after it (RestoreFeatures::kAfterImproveAndPolish, the default) puts more of them back,
+// with the same bars (counted here from the mesh).
+TEST(FitBoundaries, RimNodesStillOffAfterThePolishAreRestoredOnceMore) {
+  const Cylinder c = MakeCylinder({-2.98, -2.87, 0.56}, {11.96, 20.9, 8.64}, 11.67);
+  const Model m = CylinderInBubble(c);
+  GenerateOptions again;
+  ASSERT_GT(again.fit.retries.size(), 9u);
+  again.fit.retries = {GenerateOptions().fit.retries[9]};
+  GenerateOptions once = again;
+  once.restore_features = RestoreFeatures::kAfterImprove;
+  const auto before = GenerateMesh(m, once, {});
+  const auto after = GenerateMesh(m, again, {});
+  ASSERT_TRUE(before.ok()) << before.error().message;
+  ASSERT_TRUE(after.ok()) << after.error().message;
+  EXPECT_TRUE(before->improve.polished && after->improve.polished);
+  // The same attempt kept, the same nodes released by its fit.
+  EXPECT_EQ(before->fit.attempts, after->fit.attempts);
+  EXPECT_EQ(before->restore.tried, after->restore.tried);
+  EXPECT_GT(before->fit.feature_nodes_released, 0u);
+  EXPECT_LT(after->fit.feature_nodes_released, before->fit.feature_nodes_released);
+  EXPECT_EQ(after->fit.feature_nodes_released + after->restore.restored,
+            before->fit.feature_nodes_released + before->restore.restored);
+  // Counted from the mesh: the rims' nodes closer together (no wider gap).
+  for (const double t : {0.0, c.axis.norm()})
+    EXPECT_LE(LargestRimGap(after->mesh, c, t), LargestRimGap(before->mesh, c, t) + 1e-9) << "rim " << t;
+  ExpectTheFitsBars(*after, m, c);
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(after->mesh).at(2), exact, 0.005 * exact);
+}
+
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
 // holding every rim node on the rims leaves hexes below the bar; letting go of only the rim nodes of those hexes (kReleaseWherePoor)
 // reaches it with few nodes let go, and leaves the rims covered better than letting every
@@ -1082,6 +1126,16 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   EXPECT_NEAR(restored->improve.min_sj_after, worst_restored, 1e-12);
   EXPECT_EQ(testing::CheckConformity(restored->mesh, m.domain.box), "");
   EXPECT_LE(FarthestInterfaceNode(restored->mesh, c), 0.01);
+  // And once more after the polish (the default), for the nodes still off: no more of them
+  // off than without it, the rims as closely covered, the same bars.
+  const auto repolished = once(FeatureNodes::kReleaseWherePoor, RestoreFeatures::kAfterImproveAndPolish);
+  ASSERT_TRUE(repolished.ok());
+  EXPECT_TRUE(repolished->improve.polished);
+  EXPECT_EQ(repolished->restore.tried, released->fit.feature_nodes_released);
+  EXPECT_GE(repolished->restore.restored, restored->restore.restored);
+  EXPECT_EQ(repolished->fit.feature_nodes_released + repolished->restore.restored, released->fit.feature_nodes_released);
+  EXPECT_LE(widest_gap(repolished->mesh), widest_gap(restored->mesh) + 1e-9);
+  ExpectTheFitsBars(*repolished, m, c);
 }
 
 // An axis-aligned cylinder (the 2.5D method) whose fitted hexes ImproveQuality alone leaves
