@@ -151,8 +151,9 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                               options.fit.untangling == Untangling::kPoorHexes && !options.fit.retries.empty() &&
                               UsesGeneralMethod(recognition.solids);
   // RestoreFeatureNodes on `a`'s released nodes with `bar` (the improvement runs to the target,
-  // no polish), its figures added to `a`'s; `a`'s released nodes are those still off after it.
-  auto restore = [&](HexMesh& m, FittedAndImproved& a, double bar, const SurfaceSlides& slides,
+  // no polish), its figures added to `a`'s (`first`: the first restoring of `a`, whose nodes
+  // tried and minimum before are the fit's); `a`'s released nodes are those still off after it.
+  auto restore = [&](HexMesh& m, FittedAndImproved& a, double bar, const SurfaceSlides& slides, bool first,
                      const RunContext& ctx) -> Status {
     RestoreOptions ro;
     ro.bar = bar;
@@ -160,7 +161,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     ro.improve.polish = Polish::kOff;
     auto r = RestoreFeatureNodes(m, a.fit.released_nodes, ro, ctx, &slides);
     if (!r) return r.error();
-    if (a.restore.rounds == 0) {  // the first call: the fit's released nodes
+    if (first) {
       a.restore.tried = r->tried;
       a.restore.min_sj_before = r->min_sj_before;
       a.restore.min_sj_after = r->min_sj_after;
@@ -216,7 +217,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     if (options.restore_features != RestoreFeatures::kOff && !out.fit.released_nodes.empty()) {
       // The nodes the fit let off sharp edges, back onto them where the improvement stage
       // then keeps the hexes at the bar.
-      if (Status s = restore(m, out, fit.retry_below, slides, ctx); !s) return s.error();
+      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/true, ctx); !s) return s.error();
     }
     // The polish's curved surfaces are the 3D method's only: on the 2.5D method's walls it
     // would cost more than it gives (ImproveOptions::polish).
@@ -230,10 +231,11 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       // back where the hexes then stay at the bar, and the polish again (it holds the hexes
       // at or above the target and raises the others). Before the judge, which sees it.
       const std::uint64_t restored_before = out.restore.restored;
-      if (Status s = restore(m, out, fit.retry_below, slides, ctx); !s) return s.error();
+      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/false, ctx); !s) return s.error();
       if (out.restore.restored > restored_before) {
         const double before_polish = out.improve.min_sj_before_polish;
-        auto again = PolishQuality(m, options.improve, out.improve, ctx, &slides);
+        auto again = PolishQuality(m, options.improve, out.improve, ctx,
+                                   UsesGeneralMethod(recognition.solids) ? &slides : nullptr);
         if (!again) return again.error();
         out.improve = again.value();
         out.improve.min_sj_before_polish = before_polish;

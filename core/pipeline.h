@@ -189,8 +189,9 @@ enum class RestoreFeatures {
                   // or above FitOptions::retry_below (RestoreFeatureNodes)
   // The same, and once more after the polish (ImproveOptions::polish) for the nodes still off,
   // when the polish ran and left no hex below the target: the polish raised their hexes, so
-  // more can go back at the same bar; then the polish again. In each 3D-method attempt, before
-  // it is judged (default). The 117 tilted cylinders: 26 -> 18 rim nodes off (case 67 13 -> 9,
+  // more can go back at the same bar; then the polish again. In each attempt GenerateMesh
+  // improves: with FitAttemptChoice::kByImprovedMesh every 3D-method attempt, before it is
+  // judged; with kByFittedMesh the kept one (default). The 117 tilted cylinders: 26 -> 18 rim nodes off (case 67 13 -> 9,
   // case 53 2 -> 0 after 11 attempts instead of 17; bench/results/2026-12-21-restore-after-polish.txt).
   kAfterImproveAndPolish,
 };

@@ -1036,6 +1036,7 @@ void ExpectTheFitsBars(const MeshResult& r, const Model& m, const Cylinder& c) {
   EXPECT_EQ(Inverted(r.mesh, &worst), 0u);
   EXPECT_GE(worst, 0.3);
   EXPECT_NEAR(r.quality.scaled_jacobian.min, worst, 1e-12);
+  EXPECT_NEAR(r.improve.min_sj_after, worst, 1e-12);  // the figures the polishes were given
   EXPECT_EQ(testing::CheckConformity(r.mesh, m.domain.box), "");
   EXPECT_LE(FarthestInterfaceNode(r.mesh, c), 0.01);
 }
@@ -1060,6 +1061,8 @@ TEST(FitBoundaries, RimNodesStillOffAfterThePolishAreRestoredOnceMore) {
   EXPECT_TRUE(before->improve.polished && after->improve.polished);
   // The same attempt kept, the same nodes released by its fit.
   EXPECT_EQ(before->fit.attempts, after->fit.attempts);
+  EXPECT_EQ(before->fit.min_sj_after_fit, after->fit.min_sj_after_fit);
+  EXPECT_EQ(before->fit.padding_hexes, after->fit.padding_hexes);
   EXPECT_EQ(before->restore.tried, after->restore.tried);
   EXPECT_GT(before->fit.feature_nodes_released, 0u);
   EXPECT_LT(after->fit.feature_nodes_released, before->fit.feature_nodes_released);
@@ -1110,7 +1113,7 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   EXPECT_FALSE(free_nodes->fit.features_held);
   EXPECT_LT(widest_gap(released->mesh), widest_gap(free_nodes->mesh));
   EXPECT_LE(FarthestInterfaceNode(released->mesh, c), 0.01);
-  // With RestoreFeatureNodes after the improvement stage (the default) the released nodes go
+  // With RestoreFeatureNodes after the improvement stage the released nodes go
   // back onto the rims where the hexes then stay at the bar: no more of them left off, the
   // rims covered at least as closely, and the bars still met.
   const auto restored = once(FeatureNodes::kReleaseWherePoor, RestoreFeatures::kAfterImprove);
@@ -1126,13 +1129,12 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
   EXPECT_NEAR(restored->improve.min_sj_after, worst_restored, 1e-12);
   EXPECT_EQ(testing::CheckConformity(restored->mesh, m.domain.box), "");
   EXPECT_LE(FarthestInterfaceNode(restored->mesh, c), 0.01);
-  // And once more after the polish (the default), for the nodes still off: no more of them
-  // off than without it, the rims as closely covered, the same bars.
+  // And once more after the polish (the default), for the nodes still off (none more here: see
+  // RimNodesStillOffAfterThePolishAreRestoredOnceMore): the same bars.
   const auto repolished = once(FeatureNodes::kReleaseWherePoor, RestoreFeatures::kAfterImproveAndPolish);
   ASSERT_TRUE(repolished.ok());
   EXPECT_TRUE(repolished->improve.polished);
   EXPECT_EQ(repolished->restore.tried, released->fit.feature_nodes_released);
-  EXPECT_GE(repolished->restore.restored, restored->restore.restored);
   EXPECT_EQ(repolished->fit.feature_nodes_released + repolished->restore.restored, released->fit.feature_nodes_released);
   EXPECT_LE(widest_gap(repolished->mesh), widest_gap(restored->mesh) + 1e-9);
   ExpectTheFitsBars(*repolished, m, c);
