@@ -150,15 +150,14 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   const bool judge_improved = options.fit_attempt_choice == FitAttemptChoice::kByImprovedMesh &&
                               options.fit.untangling == Untangling::kPoorHexes && !options.fit.retries.empty() &&
                               UsesGeneralMethod(recognition.solids);
-  // RestoreFeatureNodes on `a`'s released nodes with `bar` (the improvement runs to the target,
-  // no polish), its figures added to `a`'s (`first`: the first restoring of `a`, whose nodes
+  // RestoreFeatureNodes on `a`'s released nodes with `bar` (its improvement runs go to the
+  // target: it never polishes), its figures added to `a`'s (`first`: the first restoring of `a`, whose nodes
   // tried and minimum before are the fit's); `a`'s released nodes are those still off after it.
   auto restore = [&](HexMesh& m, FittedAndImproved& a, double bar, const SurfaceSlides& slides, bool first,
                      const RunContext& ctx) -> Status {
     RestoreOptions ro;
     ro.bar = bar;
     ro.improve = options.improve;
-    ro.improve.polish = Polish::kOff;
     auto r = RestoreFeatureNodes(m, a.fit.released_nodes, ro, ctx, &slides);
     if (!r) return r.error();
     if (first) {
@@ -221,8 +220,8 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     }
     // The polish's curved surfaces are the 3D method's only: on the 2.5D method's walls it
     // would cost more than it gives (ImproveOptions::polish).
-    auto polished = PolishQuality(m, options.improve, out.improve, ctx,
-                                  UsesGeneralMethod(recognition.solids) ? &slides : nullptr);
+    const SurfaceSlides* polish_slides = UsesGeneralMethod(recognition.solids) ? &slides : nullptr;
+    auto polished = PolishQuality(m, options.improve, out.improve, ctx, polish_slides);
     if (!polished) return polished.error();
     out.improve = polished.value();
     if (options.restore_features == RestoreFeatures::kAfterImproveAndPolish && out.improve.polished &&
@@ -234,8 +233,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/false, ctx); !s) return s.error();
       if (out.restore.restored > restored_before) {
         const double before_polish = out.improve.min_sj_before_polish;
-        auto again = PolishQuality(m, options.improve, out.improve, ctx,
-                                   UsesGeneralMethod(recognition.solids) ? &slides : nullptr);
+        auto again = PolishQuality(m, options.improve, out.improve, ctx, polish_slides);
         if (!again) return again.error();
         out.improve = again.value();
         out.improve.min_sj_before_polish = before_polish;

@@ -82,8 +82,7 @@ def make_dxfs(out):
         files[name] = path
     # 2. 2.5D bodies: a racetrack-ish LWPOLYLINE (one half-circle end, bulge 1) with
     # thickness and elevation, a CIRCLE with thickness, and one along +X.
-    doc = ezdxf.new("R2010")
-    doc.header["$INSUNITS"] = 4
+    doc = mm_document()
     msp = doc.modelspace()
     msp.add_lwpolyline([(0, 0, 0, 0, 0), (20, 0, 0, 0, 1), (20, 10, 0, 0, 0), (0, 10, 0, 0, 0)],
                        format="xyseb", close=True,
@@ -99,8 +98,7 @@ def make_dxfs(out):
     files["prisms_binary"] = path
     # 2b. TEAM 7-like layers: a plate with a hole (nested outlines on one layer = holes) and
     # a racetrack coil (rounded corners by bulges) with its inner opening.
-    doc = ezdxf.new("R2010")
-    doc.header["$INSUNITS"] = 4
+    doc = mm_document()
     msp = doc.modelspace()
     msp.add_lwpolyline([(0, 0), (294, 0), (294, 294), (0, 294)], close=True,
                        dxfattribs={"layer": "PLATE", "thickness": 19})
@@ -122,8 +120,7 @@ def make_dxfs(out):
         doc.saveas(path, fmt=fmt)
         files[name] = path
     # 3. MESH and a POLYFACE, each a unit cube (ezdxf's new documents say metres: mm here).
-    doc = ezdxf.new("R2010")
-    doc.header["$INSUNITS"] = 4
+    doc = mm_document()
     msp = doc.modelspace()
     v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (0, 0, 1), (1, 0, 1), (0, 1, 1), (1, 1, 1)]
     quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
@@ -308,7 +305,7 @@ def check_inserts(tool, files, chord):
     rc, out = run(tool, "dxf", files["insert_any"])
     if check(rc == 0, f"insert_any: read and checked ({out.get('error', '')})"):
         b = body(out, "T")
-        check(all(abs(x - y) <= 1e-9 for x, y in zip(b["bbox"], want)), f"insert_any: bbox {b['bbox']} == ezdxf's {want}")
+        box_is(b, want, "any placement, against ezdxf's expansion")
         # The volume scales by 2 x 3 x 1.5.
         check(abs(b["volume"] - 9 * 120) <= 1e-9 * 1080, f"insert_any: volume {b['volume']} == 1080")
     rc, out = run(tool, "dxf", files["insert_loop"])

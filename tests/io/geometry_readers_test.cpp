@@ -517,8 +517,8 @@ TEST(ReadDxf, InsertsThatPlaceNothingAreSkippedWithAWarning) {
 TEST(ReadDxf, InsertsPlaceBlocksScaledTurnedMirroredAndInGrids) {
   // On layer A: U scaled (2, -3, 0.5) (mirrored: volume 3, its triangles turned so the
   // surface stays outward), turned 90 degrees, at (10, 0, 0); a MINSERT of 3 columns x 2 rows
-  // of U 5 and 7 apart. On B: W at (0, 0, 20), so U twice. And one U on layer C in W's row
-  // of 4, the layer filter keeping only C.
+  // of U 5 and 7 apart. On B: W at (0, 0, 20), so U twice. On C a cube of 3DFACEs. The
+  // layer filter then keeps only B.
   const std::string entities =
       "0\nINSERT\n8\nA\n2\nU\n10\n10\n20\n0\n30\n0\n41\n2\n42\n-3\n43\n0.5\n50\n90\n"
       "0\nINSERT\n8\nA\n2\nu\n10\n0\n20\n100\n70\n3\n71\n2\n44\n5\n45\n7\n"
