@@ -297,6 +297,21 @@ namespace hexmesh {
 
 using fit_detail::Fitter;
 
+SurfaceSlides SurfaceSlidesOf(const FitFigures& fit, const PreparedSolids& solids) {
+  SurfaceSlides slides;
+  for (const SurfaceNode& n : fit.surface_nodes) {
+    slides.nodes.push_back(n.node);
+    slides.surface.push_back(n.body);
+  }
+  slides.project = [&solids](int body, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* normal) {
+    const SurfacePoint sp = solids.by_body[static_cast<std::size_t>(body)]->index->Closest(p);
+    *on = sp.point;
+    *normal = sp.normal;
+  };
+  slides.edges = fit.edge_slides;
+  return slides;
+}
+
 bool UsesGeneralMethod(const PreparedSolids& solids) {
   for (const auto& s : solids.by_body)
     if (s && s->fitted() && !s->extrusion) return true;

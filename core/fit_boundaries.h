@@ -47,7 +47,9 @@
 #include <string>
 #include <vector>
 
+#include "core/edge_slide.h"
 #include "core/hex_mesh.h"
+#include "core/improve_quality.h"
 #include "core/model.h"
 #include "core/result.h"
 #include "core/run_context.h"
@@ -308,6 +310,11 @@ struct FitFigures {
   // (AttemptScore::off).
   std::uint64_t feature_corners_cut = 0;
   std::vector<SurfaceNode> surface_nodes;  // sorted by node; the released ones are not among them
+  // The 3D method's nodes on a sharp edge of one solid (between two of its patches; not its
+  // corners, nor nodes on a domain side or plane), the released ones too, sorted by node: the
+  // improvement stage may slide them along the edge (GenerateMesh passes them to ImproveQuality
+  // in SurfaceSlides::edges). Reach: the node's local size.
+  std::vector<EdgeSlide> edge_slides;
   // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
   // second fit after ImproveQuality left hexes inverted).
   bool extruded_untangled = false;
@@ -390,6 +397,11 @@ class AttemptJudge {
   bool local_pillows_decided_ = false;  // at the first kAtReleasedEdgeNodes retry
   bool local_pillows_ = false;          // whether those attempts are made
 };
+
+// What the improvement stage may slide after the fit: fit.surface_nodes on their solids'
+// tessellations (the nearest point of `solids`' surface and its normal) and fit.edge_slides
+// along their edges. `solids` must outlive the result (its projection refers to them).
+SurfaceSlides SurfaceSlidesOf(const FitFigures& fit, const PreparedSolids& solids);
 
 // Fits `mesh` (as BuildMesh made it from `model`) to the model's solids. `solids` are the
 // prepared solids of the model (PrepareSolids), in body order. With no solids it only fills

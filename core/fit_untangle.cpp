@@ -204,6 +204,42 @@ void Fitter::CollectSurfaceNodes(const Incidence& inc) {
   }
   std::sort(fig_.surface_nodes.begin(), fig_.surface_nodes.end(),
             [](const SurfaceNode& a, const SurfaceNode& b) { return a.node < b.node; });
+  // The nodes on a sharp edge (two patches), released or not, with the edge's segments near
+  // their place on it (a released node's: where ReturnToEdges would put it).
+  fig_.edge_slides.clear();
+  std::unordered_map<std::uint32_t, Eigen::Vector3d> released_at;
+  for (const ReleasedFeatureNode& r : fig_.released_nodes) released_at.emplace(r.node, r.on_edge);
+  for (const auto& [v, ps] : on_patches_) {
+    if (ps.size() != 2) continue;
+    const auto pr = projected_.find(v);
+    if (pr == projected_.end()) continue;
+    bool mixed = false;
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && !mixed; ++it)
+      mixed = mesh_.hex_material[*it] != mesh_.hex_material[*inc.begin(v)];
+    if (!mixed || !OnlyOnSurfaceOf(inc, v, pr->second)) continue;
+    EdgeSlide e;
+    e.node = v;
+    const auto rel = released_at.find(v);
+    e.anchor = rel != released_at.end() ? rel->second : ClosestOnFeature(pr->second, ps[0], ps[1], Pos(mesh_.xyz, v));
+    e.reach = LocalSize(v);
+    if (!(e.reach > 0) || !std::isfinite(e.reach)) continue;
+    const SurfaceFeatures& f = FeaturesOf(pr->second);
+    const TriangleSurface& s = SolidOf(pr->second)->index->surface();
+    const double window = kEdgeWindow * e.reach;
+    for (const SurfaceFeatures::Edge& se : f.sharp) {
+      if (!((se.pa == ps[0] && se.pb == ps[1]) || (se.pa == ps[1] && se.pb == ps[0]))) continue;
+      const Eigen::Vector3d a = s.vertex(se.a), b = s.vertex(se.b), d = b - a;
+      const double dd = d.squaredNorm();
+      if (!(dd > 0)) continue;
+      const double t = std::clamp((e.anchor - a).dot(d) / dd, 0.0, 1.0);
+      if ((a + t * d - e.anchor).norm() > window) continue;
+      e.segments.push_back(a);
+      e.segments.push_back(b);
+    }
+    if (!e.segments.empty()) fig_.edge_slides.push_back(std::move(e));
+  }
+  std::sort(fig_.edge_slides.begin(), fig_.edge_slides.end(),
+            [](const EdgeSlide& a, const EdgeSlide& b) { return a.node < b.node; });
 }
 
 }  // namespace hexmesh::fit_detail

@@ -130,21 +130,6 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   auto mesh = BuildMesh(model, planned.value(), ctx);
   if (!mesh) return mesh.error();
   clock.Lap("build");
-  // The fitted nodes inside the curved solids' surfaces slide on them (their tessellations).
-  auto surface_slides = [&](const FitFigures& f) {
-    SurfaceSlides slides;
-    for (const SurfaceNode& n : f.surface_nodes) {
-      slides.nodes.push_back(n.node);
-      slides.surface.push_back(n.body);
-    }
-    slides.project = [&solids = recognition.solids](int body, const Eigen::Vector3d& p, Eigen::Vector3d* on,
-                                                     Eigen::Vector3d* normal) {
-      const SurfacePoint sp = solids.by_body[static_cast<std::size_t>(body)]->index->Closest(p);
-      *on = sp.point;
-      *normal = sp.normal;
-    };
-    return slides;
-  };
   // Whether the 3D method's attempts are judged here, by the improved mesh, rather than by
   // FitBoundaries (the same conditions as its retries').
   const bool judge_improved = options.fit_attempt_choice == FitAttemptChoice::kByImprovedMesh &&
@@ -153,11 +138,18 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   // RestoreFeatureNodes on `a`'s released nodes with `bar` (its improvement runs go to the
   // target: it never polishes), its figures added to `a`'s (`first`: the first restoring of `a`, whose nodes
   // tried and minimum before are the fit's); `a`'s released nodes are those still off after it.
+  // The improvement runs' options in the 3D method's attempts: the sharp edges' nodes slide
+  // only where options.edge_sliding says (`sliding_edges`: the last restoring's and polish's).
+  ImproveOptions improve = options.improve;
+  improve.edge_nodes = options.edge_sliding == EdgeSliding::kEverywhere ? EdgeNodes::kSlideAlongEdge : EdgeNodes::kFixed;
+  ImproveOptions sliding_edges = options.improve;
+  sliding_edges.edge_nodes = EdgeNodes::kSlideAlongEdge;
+  // `improve_with`: the options of its improvement runs.
   auto restore = [&](HexMesh& m, FittedAndImproved& a, double bar, const SurfaceSlides& slides, bool first,
-                     const RunContext& ctx) -> Status {
+                     const ImproveOptions& improve_with, const RunContext& ctx) -> Status {
     RestoreOptions ro;
     ro.bar = bar;
-    ro.improve = options.improve;
+    ro.improve = improve_with;
     auto r = RestoreFeatureNodes(m, a.fit.released_nodes, ro, ctx, &slides);
     if (!r) return r.error();
     if (first) {
@@ -174,9 +166,13 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       // The kept round's figures are the stage's: it ends with them.
       a.restore.min_sj_after = r->min_sj_after;
       a.restore.hexes_below_target_after = r->hexes_below_target_after;
-      std::vector<ReleasedFeatureNode> still;  // the nodes not at their edge points
-      for (const ReleasedFeatureNode& n : a.fit.released_nodes)
-        if (m.node(n.node) != n.on_edge) still.push_back(n);
+      // The nodes not on their edges (the others were put back; the improvement stage may
+      // since have slid them along their edges, SurfaceSlides::edges).
+      std::vector<ReleasedFeatureNode> still;
+      for (const ReleasedFeatureNode& n : a.fit.released_nodes) {
+        const EdgeSlide* e = FindEdgeSlide(slides.edges, n.node);
+        if (e != nullptr ? !OnEdge(*e, m.node(n.node)) : m.node(n.node) != n.on_edge) still.push_back(n);
+      }
       a.fit.released_nodes = std::move(still);
       a.fit.feature_nodes_released = a.fit.released_nodes.size();
       a.fit.features_held = a.fit.feature_nodes_released == 0;
@@ -205,10 +201,12 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                                     std::to_string(out.fit.interface_nodes) + " interface nodes projected, " +
                                     std::to_string(out.fit.padding_hexes) + " padding hexes, min scaled Jacobian " +
                                     Fixed(out.fit.min_sj_after_fit));
-    SurfaceSlides slides = surface_slides(out.fit);
+    // The fitted nodes inside the curved solids' surfaces slide on them (their tessellations),
+    // and those on their sharp edges along the edges.
+    const SurfaceSlides slides = SurfaceSlidesOf(out.fit, recognition.solids);
     // To the target first; the polish last, on the mesh as restored (polished before, the
     // restoring would start from other positions and put back other nodes).
-    ImproveOptions to_target = options.improve;
+    ImproveOptions to_target = improve;
     to_target.polish = Polish::kOff;
     auto improved = ImproveQuality(m, to_target, ctx, &slides);
     if (!improved) return improved.error();
@@ -216,12 +214,12 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     if (options.restore_features != RestoreFeatures::kOff && !out.fit.released_nodes.empty()) {
       // The nodes the fit let off sharp edges, back onto them where the improvement stage
       // then keeps the hexes at the bar.
-      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/true, ctx); !s) return s.error();
+      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/true, improve, ctx); !s) return s.error();
     }
     // The polish's curved surfaces are the 3D method's only: on the 2.5D method's walls it
     // would cost more than it gives (ImproveOptions::polish).
     const SurfaceSlides* polish_slides = UsesGeneralMethod(recognition.solids) ? &slides : nullptr;
-    auto polished = PolishQuality(m, options.improve, out.improve, ctx, polish_slides);
+    auto polished = PolishQuality(m, improve, out.improve, ctx, polish_slides);
     if (!polished) return polished.error();
     out.improve = polished.value();
     if (options.restore_features == RestoreFeatures::kAfterImproveAndPolish && out.improve.polished &&
@@ -230,10 +228,25 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       // back where the hexes then stay at the bar, and the polish again (it holds the hexes
       // at or above the target and raises the others). Before the judge, which sees it.
       const std::uint64_t restored_before = out.restore.restored;
-      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/false, ctx); !s) return s.error();
+      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/false, improve, ctx); !s) return s.error();
       if (out.restore.restored > restored_before) {
         const double before_polish = out.improve.min_sj_before_polish;
-        auto again = PolishQuality(m, options.improve, out.improve, ctx, polish_slides);
+        auto again = PolishQuality(m, improve, out.improve, ctx, polish_slides);
+        if (!again) return again.error();
+        out.improve = again.value();
+        out.improve.min_sj_before_polish = before_polish;
+      }
+    }
+    if (options.edge_sliding == EdgeSliding::kLastRestoring && options.restore_features != RestoreFeatures::kOff &&
+        !out.fit.released_nodes.empty() && !slides.edges.empty()) {
+      // The nodes still off their edges, once more, with the edges' nodes sliding along them
+      // (the restored ones' neighbours even out along the edge where they would pin a hex), and
+      // the polish again with them sliding.
+      const std::uint64_t restored_before = out.restore.restored;
+      if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/false, sliding_edges, ctx); !s) return s.error();
+      if (out.restore.restored > restored_before && out.improve.polished) {
+        const double before_polish = out.improve.min_sj_before_polish;
+        auto again = PolishQuality(m, sliding_edges, out.improve, ctx, polish_slides);
         if (!again) return again.error();
         out.improve = again.value();
         out.improve.min_sj_before_polish = before_polish;

@@ -25,9 +25,11 @@ namespace hexmesh {
 namespace {
 
 constexpr std::uint32_t kNone = 0xffffffffu;
-// How a work node may move: not at all, freely, or within the plane normal to x, y or z.
-constexpr std::int8_t kFixed = 0, kFree = 1, kSlideX = 2, kOnSurface = 5;  // kSlideX + axis: 2, 3, 4
-// A step on a curved surface is refused when the normal turns by more than 30 degrees.
+// How a work node may move: not at all, freely, within the plane normal to x, y or z, on a
+// curved surface or along a sharp edge.
+constexpr std::int8_t kFixed = 0, kFree = 1, kSlideX = 2, kOnSurface = 5, kOnEdge = 6;  // kSlideX + axis: 2, 3, 4
+// A step on a curved surface is refused when the normal turns by more than 30 degrees, and one
+// along a sharp edge when the edge's tangent does.
 constexpr double kSurfaceTurnCos = 0.8660254037844386;
 constexpr double kSoftBeta = 30.0;  // soft-min sharpness over corner values in [-1, 1]
 constexpr double kMinGain = 1e-4;
@@ -46,6 +48,7 @@ std::array<Eigen::Vector3d, 8> Corners(const HexMesh& mesh, std::size_t h) {
   return p;
 }
 
+// The slide of `node` along a sharp edge, or null (SurfaceSlides::edges is sorted by node).
 // The scaled Jacobian of hex h, with MeasureQuality's closed form for axis-aligned boxes.
 double HexSj(const HexMesh& mesh, std::size_t h) {
   const auto p = Corners(mesh, h);
@@ -235,24 +238,35 @@ class NodeOptimizer {
   // Up to `steps` accepted moves of work node w; returns the gain in its local minimum (0 when
   // it did not move; a move may also raise only the soft-min, then the gain is 0 too).
   // `frozen`: the axis along which the node must not move (it slides in that plane), or -1.
-  // `surface`: the curved surface (SurfaceSlides) the node slides on, or -1.
-  double Improve(std::size_t w, int frozen, int surface, int steps, bool* moved_any) {
+  // `surface`: the curved surface (SurfaceSlides) the node slides on, or -1. `edge`: the
+  // sharp edge (SurfaceSlides::edges) it slides along, or null.
+  double Improve(std::size_t w, int frozen, int surface, const EdgeSlide* edge, int steps, bool* moved_any) {
     const std::uint32_t node = nb_.work[w];
     Load(w);
     Eigen::Vector3d x = mesh_.node(node);
     // On a curved surface: steps in the tangent plane at x, put back on the surface (and
     // refused where the normal turns too far: across a rounded edge, or onto another side).
-    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    // Along a sharp edge: steps along its tangent at x, put back on the edge (refused beyond
+    // the edge's reach or where its tangent turns too far: round a corner).
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero(), tangent = Eigen::Vector3d::Zero();
     auto update_normal = [&]() {
       Eigen::Vector3d on;
-      slides_->project(surface, x, &on, &normal);
+      if (surface >= 0) slides_->project(surface, x, &on, &normal);
+      else if (edge != nullptr) ClosestOnEdge(*edge, x, &on, &tangent);
     };
-    if (surface >= 0) update_normal();
+    update_normal();
     auto tangential = [&](Eigen::Vector3d d) {
       if (surface >= 0) d -= d.dot(normal) * normal;
+      else if (edge != nullptr) d = d.dot(tangent) * tangent;
       return d;
     };
     auto put = [&](const Eigen::Vector3d& q, Eigen::Vector3d* out) {
+      if (edge != nullptr) {
+        Eigen::Vector3d t;
+        if (!ClosestOnEdge(*edge, q, out, &t)) return false;
+        return std::abs(t.dot(tangent)) >= kSurfaceTurnCos && (*out - edge->anchor).norm() <= edge->reach &&
+               out->allFinite();
+      }
       if (surface < 0) {
         *out = q;
         return true;
@@ -261,6 +275,7 @@ class NodeOptimizer {
       slides_->project(surface, q, out, &n);
       return n.dot(normal) >= kSurfaceTurnCos && out->allFinite();
     };
+    const bool constrained = surface >= 0 || edge != nullptr;
     // Length scale: the shortest edge leaving the node.
     double h = std::numeric_limits<double>::infinity();
     for (const Local& l : local_)
@@ -299,8 +314,8 @@ class NodeOptimizer {
       const bool by_soft = gn > 0 && std::isfinite(gn) && search(grad / gn, &x1, &e1);
       Eigen::Vector3d active_dir = ascent_ == Ascent::kSoftMinAndActiveSet ? tangential(ActiveSetDirection(x, frozen, now.min))
                                                                            : Eigen::Vector3d::Zero();
-      if (surface >= 0 && active_dir.norm() > 1e-12) active_dir.normalize();
-      else if (surface >= 0) active_dir.setZero();
+      if (constrained && active_dir.norm() > 1e-12) active_dir.normalize();
+      else if (constrained) active_dir.setZero();
       const bool by_active = active_dir.squaredNorm() > 0 && search(active_dir, &x2, &e2);
       if (by_soft || by_active) {
         const bool take_active = by_active && (!by_soft || Better(e1, e2));
@@ -315,7 +330,11 @@ class NodeOptimizer {
         Eigen::Vector3d best_x = x;
         // On a curved surface, along two directions of its tangent plane instead.
         Eigen::Vector3d dirs[3] = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
-        if (surface >= 0) {
+        if (edge != nullptr) {
+          dirs[0] = tangent;
+          dirs[1].setZero();
+          dirs[2].setZero();
+        } else if (surface >= 0) {
           int least = 0;
           for (int a = 1; a < 3; ++a)
             if (std::abs(normal[a]) < std::abs(normal[least])) least = a;
@@ -343,7 +362,7 @@ class NodeOptimizer {
       }
       if (!moved) break;
       ++made;
-      if (surface >= 0) update_normal();
+      update_normal();
     }
     if (made > 0) {
       for (int a = 0; a < 3; ++a)
@@ -591,6 +610,7 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
   std::vector<std::int8_t> motion(nb.work.size(), kFixed);
   const bool slide_on_surfaces = slides != nullptr;  // ImproveQuality passes usable ones or none
   std::vector<int> surface_of(slide_on_surfaces ? nb.work.size() : 0, -1);
+  std::vector<const EdgeSlide*> edge_of(slide_on_surfaces ? nb.work.size() : 0, nullptr);
   for (std::size_t w = 0; w < nb.work.size(); ++w) {
     const std::uint32_t b = nb.offset[w], e = nb.offset[w + 1];
     if (b == e) continue;
@@ -610,9 +630,15 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
       motion[w] = static_cast<std::int8_t>(kSlideX + plane[w]);
     } else if (slide_on_surfaces && mixed && box_axes == 0) {
       const auto it = std::lower_bound(slides->nodes.begin(), slides->nodes.end(), nb.work[w]);
-      if (it != slides->nodes.end() && *it == nb.work[w]) {
+      if (slides->project && it != slides->nodes.end() && *it == nb.work[w]) {
         motion[w] = kOnSurface;
         surface_of[w] = slides->surface[static_cast<std::size_t>(it - slides->nodes.begin())];
+      } else if (const EdgeSlide* e = options.edge_nodes == EdgeNodes::kSlideAlongEdge
+                                          ? FindEdgeSlide(slides->edges, nb.work[w])
+                                          : nullptr;
+                 e != nullptr && OnEdge(*e, x)) {
+        motion[w] = kOnEdge;
+        edge_of[w] = e;
       }
     }
   }
@@ -620,7 +646,10 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
   for (std::size_t w = 0; w < nb.work.size(); ++w)
     if (motion[w] != kFixed) order.push_back(static_cast<std::uint32_t>(w));
   for (std::uint32_t w : order)
-    (motion[w] == kFree ? fig.free_nodes : motion[w] == kOnSurface ? fig.surface_nodes : fig.sliding_nodes) += 1;
+    (motion[w] == kFree        ? fig.free_nodes
+     : motion[w] == kOnSurface ? fig.surface_nodes
+     : motion[w] == kOnEdge    ? fig.edge_nodes
+                               : fig.sliding_nodes) += 1;
   std::vector<double> start_xyz(3 * order.size());
   for (std::size_t i = 0; i < order.size(); ++i)
     for (int a = 0; a < 3; ++a) start_xyz[3 * i + a] = mesh.xyz[3 * nb.work[order[i]] + a];
@@ -658,9 +687,10 @@ Result<ImproveFigures> ImproveOnce(HexMesh& mesh, const ImproveOptions& options,
         if ((i & 0xff) == 0 && ctx.cancelled()) return cancelled();
         const std::uint32_t w = todo[i];
         bool moved = false;
-        const int frozen = motion[w] == kFree || motion[w] == kOnSurface ? -1 : motion[w] - kSlideX;
+        const int frozen = motion[w] == kFree || motion[w] == kOnSurface || motion[w] == kOnEdge ? -1 : motion[w] - kSlideX;
         const int surface = motion[w] == kOnSurface ? surface_of[w] : -1;
-        const double gain = opt.Improve(w, frozen, surface, options.steps_per_visit, &moved);
+        const EdgeSlide* edge = motion[w] == kOnEdge ? edge_of[w] : nullptr;
+        const double gain = opt.Improve(w, frozen, surface, edge, options.steps_per_visit, &moved);
         if (!moved) continue;
         moves += gain > kMinGain;
         for (std::uint32_t s = nb.offset[w]; s < nb.offset[w + 1]; ++s)
@@ -731,6 +761,7 @@ Result<ImproveFigures> ImproveToTarget(HexMesh& mesh, const ImproveOptions& opti
   fig.min_sj_after = second->min_sj_after;
   fig.hexes_below_target_after = second->hexes_below_target_after;
   fig.surface_nodes = second->surface_nodes;
+  fig.edge_nodes = second->edge_nodes;
   fig.nodes_moved += second->nodes_moved;  // a node moved in both counts twice
   fig.sweeps += second->sweeps;
   fig.seconds += second->seconds;
@@ -743,9 +774,9 @@ Status CheckPolishTarget(const ImproveOptions& options) {
   return Status();
 }
 
-// `slides` when they can be used (nodes to slide and a projection), else null.
+// `slides` when they can be used (surface nodes to slide and a projection, or edge nodes), else null.
 const SurfaceSlides* Usable(const SurfaceSlides* slides) {
-  return slides != nullptr && !slides->nodes.empty() && slides->project ? slides : nullptr;
+  return slides != nullptr && ((!slides->nodes.empty() && slides->project) || !slides->edges.empty()) ? slides : nullptr;
 }
 
 }  // namespace

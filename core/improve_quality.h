@@ -7,8 +7,9 @@
 // inside one material and off the boundary moves freely; a node inside a planar patch of a
 // material interface or of a domain side (all its boundary quads on one axis plane) slides
 // within that plane; a node inside one fitted solid's curved surface (SurfaceSlides, from
-// the fit) slides along that surface (CurvedNodes); every other node (boundary edges and
-// corners, sharp feature edges) stays put. So the boundary quads stay on their planes and tile
+// the fit) slides along that surface (CurvedNodes), and a node on one fitted solid's sharp edge
+// (SurfaceSlides::edges) along that edge; every other node (boundary edges and corners, the
+// corners of the sharp edges) stays put. So the boundary quads stay on their planes and tile
 // the same regions, and the per-material volumes of axis-aligned models (sums of trilinear hex
 // volumes = integrals over the unchanged boundary surfaces) stay exact; on curved surfaces the
 // nodes stay on the surface and the volumes change by the chords' second order. A move is
@@ -28,6 +29,7 @@
 #include <functional>
 #include <vector>
 
+#include "core/edge_slide.h"
 #include "core/hex_mesh.h"
 #include "core/result.h"
 #include "core/run_context.h"
@@ -56,13 +58,19 @@ enum class Ascent {
 };
 
 // Nodes on curved surfaces (the fitted solids' interfaces) that may slide on them, and how a
-// point is put on a surface. Without it (or with CurvedNodes::kFixed) such nodes stay put.
+// point is put on a surface; and nodes on the solids' sharp edges that may slide along them.
+// Without it (or with CurvedNodes::kFixed) such nodes stay put.
 struct SurfaceSlides {
   std::vector<std::uint32_t> nodes;  // sorted, unique mesh node indices
   std::vector<int> surface;          // per entry of `nodes`: the surface it lies on
   // The point of surface `s` closest to p, and the unit outward normal there. Must be
   // deterministic and thread-compatible (called from the caller's thread only).
   std::function<void(int s, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* normal)> project;
+  // Sorted by node, none of them among `nodes`. A node slides along its edge only while it is
+  // on it (within 1e-9 of its reach: a node the fit let go and nothing put back stays put), in
+  // the runs where the surfaces' nodes slide; a step is refused beyond the reach or where the
+  // edge turns by more than 30 degrees (onto another edge at a corner).
+  std::vector<EdgeSlide> edges;
 };
 
 // How the nodes in SurfaceSlides move. Sliding, a node moves along its surface: each step is
@@ -77,6 +85,15 @@ enum class CurvedNodes {
   // lower in 42 of the 330 cylinders of bench/tilted_cylinders.py's along-axis and on-side
   // sets (0.351 -> 0.318 the most) and higher in 27.
   kSlideWherePoor,
+};
+
+// How the nodes in SurfaceSlides::edges move (in the runs where the surfaces' nodes slide, as
+// curved_nodes says). Held, the rim nodes of an edge the lattice meets obliquely pin the hexes
+// around them; sliding, they even out along the rim (the 117 tilted cylinders of
+// bench/fit3d_speed.py: see bench/results/2026-12-21-edge-slides.txt).
+enum class EdgeNodes {
+  kFixed,           // they stay put
+  kSlideAlongEdge,  // each slides along its edge, within its reach (default)
 };
 
 // Whether the stage goes on past target_min_sj to ImproveOptions::polish_target. The 3D
@@ -119,6 +136,7 @@ struct ImproveOptions {
   int steps_per_visit = 1;
   Ascent ascent = Ascent::kSoftMinAndActiveSet;
   CurvedNodes curved_nodes = CurvedNodes::kSlideWherePoor;
+  EdgeNodes edge_nodes = EdgeNodes::kSlideAlongEdge;
   // After the target, the stage runs once more with this as its target (the curved surfaces'
   // nodes as curved_nodes says) when `polish` applies, the minimum is below it and no hex is
   // left inverted (the first run went through every level up to its target and left them:
@@ -140,6 +158,7 @@ struct ImproveFigures {
   std::uint64_t free_nodes = 0;      // of them, the ones free to move (inside one material)
   std::uint64_t sliding_nodes = 0;   // the ones that may slide within a boundary plane
   std::uint64_t surface_nodes = 0;   // the ones that may slide on a curved surface (SurfaceSlides)
+  std::uint64_t edge_nodes = 0;      // the ones that may slide along a sharp edge (SurfaceSlides::edges)
   std::uint64_t nodes_moved = 0;     // free nodes whose position changed
   std::uint64_t hexes_touched = 0;   // hexes incident to a work node (the only ones that can change)
   int sweeps = 0;

@@ -196,6 +196,21 @@ enum class RestoreFeatures {
   kAfterImproveAndPolish,
 };
 
+// Where the improvement runs of the 3D method's attempts slide the nodes on the solids' sharp
+// edges along them (ImproveOptions::edge_nodes; FitFigures::edge_slides).
+enum class EdgeSliding {
+  kNever,  // they stay where the fit and the restorings put them
+  // Once more RestoreFeatureNodes, after the restorings restore_features asks for, on the nodes
+  // still off their edges, with the edges' nodes sliding; then the polish again (default). The
+  // attempts that hold every node without it are unchanged. The 117 tilted cylinders:
+  // bench/results/2026-12-21-edge-slides.txt.
+  kLastRestoring,
+  // In every improvement run (the stage, the restorings, the polishes). Greedy and path
+  // dependent: of the 9 tilted cylinders with nodes off, one held every node where it had one
+  // off, one the reverse.
+  kEverywhere,
+};
+
 // How GenerateMesh chooses among the 3D method's fit attempts (FitOptions::retries).
 enum class FitAttemptChoice {
   // FitBoundaries' own choice, by the fitted mesh before the improvement stage (the choice
@@ -239,6 +254,7 @@ struct GenerateOptions {
   // cylinders at 0.121 and 0.191 that the second fit takes to 0.37).
   double extruded_refit_below = 0.3;
   RestoreFeatures restore_features = RestoreFeatures::kAfterImproveAndPolish;
+  EdgeSliding edge_sliding = EdgeSliding::kLastRestoring;
   FitAttemptChoice fit_attempt_choice = FitAttemptChoice::kByImprovedMesh;
   // With kByImprovedMesh, how many of the 3D method's attempts run at once: while the one
   // taken next runs, the one the judge would take after it (if that one changed nothing) runs

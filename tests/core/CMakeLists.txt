@@ -2,6 +2,7 @@
 add_executable(hexmesh_core_tests
   check_surface_test.cpp
   curvature_sizing_test.cpp
+  edge_slide_test.cpp
   exact_volumes_test.cpp
   fit_boundaries_test.cpp
   in_order_attempts_test.cpp

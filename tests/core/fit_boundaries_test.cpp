@@ -1052,6 +1052,7 @@ TEST(FitBoundaries, RimNodesStillOffAfterThePolishAreRestoredOnceMore) {
   GenerateOptions again;
   ASSERT_GT(again.fit.retries.size(), 9u);
   again.fit.retries = {GenerateOptions().fit.retries[9]};
+  again.edge_sliding = EdgeSliding::kNever;  // the restorings alone (RimNodesSlideAlongTheRims)
   GenerateOptions once = again;
   once.restore_features = RestoreFeatures::kAfterImprove;
   const auto before = GenerateMesh(m, once, {});
@@ -1076,6 +1077,49 @@ TEST(FitBoundaries, RimNodesStillOffAfterThePolishAreRestoredOnceMore) {
   EXPECT_NEAR(testing::MeshMaterialVolumes(after->mesh).at(2), exact, 0.005 * exact);
 }
 
+// A tilted cylinder (case 19 of bench/fit3d_speed.py's 117) with the first attempt alone:
+// with its rim nodes held where the fit put them (EdgeSliding::kNever), the improvement stage
+// and both restorings leave some off the rims; one more restoring with the rims' nodes sliding
+// along the rims (kLastRestoring, the default) puts more back. Counted from the mesh: every
+// rim node of the mesh before is still on its rim after (the true circle, within the
+// tessellation's chords), some moved along it, the rims' gaps stay those of held rims, and
+// the fit's bars are met.
+TEST(FitBoundaries, RimNodesSlideAlongTheRims) {
+  const Cylinder c = MakeCylinder({1.23, -23.59, 18.07}, {0.45, 34.06, -32.99}, 12.69);
+  const Model m = CylinderInBubble(c);
+  GenerateOptions sliding;
+  sliding.fit.retries.clear();
+  GenerateOptions held = sliding;
+  held.edge_sliding = EdgeSliding::kNever;
+  const auto before = GenerateMesh(m, held, {});
+  const auto after = GenerateMesh(m, sliding, {});
+  ASSERT_TRUE(before.ok()) << before.error().message;
+  ASSERT_TRUE(after.ok()) << after.error().message;
+  EXPECT_EQ(before->fit.min_sj_after_fit, after->fit.min_sj_after_fit);  // the same fit
+  EXPECT_GT(before->fit.feature_nodes_released, 0u);
+  EXPECT_LT(after->fit.feature_nodes_released, before->fit.feature_nodes_released);
+  // The rim nodes: those on the rim circles (within 2e-3) in the mesh before; after, every
+  // one of them is still within the tessellation's deviation of a rim, and some moved.
+  auto off_rims = [&](const Eigen::Vector3d& p) { return testing::DistanceFromRims(c, p); };
+  std::size_t on_rims = 0, moved = 0;
+  double farthest = 0.0;
+  for (std::size_t v = 0; v < before->mesh.node_count(); ++v) {
+    if (off_rims(before->mesh.node(v)) > 2e-3) continue;
+    ++on_rims;
+    moved += (after->mesh.node(v) - before->mesh.node(v)).norm() > 1e-6;
+    farthest = std::max(farthest, off_rims(after->mesh.node(v)));
+  }
+  EXPECT_GT(on_rims, 100u);
+  EXPECT_GT(moved, 0u);
+  EXPECT_LE(farthest, after->fit.max_tessellation_deviation + 1e-9);
+  // Held rims leave about one and a half bubble sizes (1.34) between nodes at most
+  // (bench/tilted_cylinders.py --rims); a node off a rim leaves about twice the spacing.
+  for (const double t : {0.0, c.axis.norm()}) EXPECT_LE(LargestRimGap(after->mesh, c, t), 1.5 * 1.34) << "rim " << t;
+  ExpectTheFitsBars(*after, m, c);
+  const double exact = kPi * c.radius * c.radius * c.axis.norm();
+  EXPECT_NEAR(testing::MeshMaterialVolumes(after->mesh).at(2), exact, 0.005 * exact);
+}
+
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
 // holding every rim node on the rims leaves hexes below the bar; letting go of only the rim nodes of those hexes (kReleaseWherePoor)
 // reaches it with few nodes let go, and leaves the rims covered better than letting every
@@ -1089,6 +1133,7 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
     o.fit.retries.clear();
     o.fit.patch_pillows = PatchPillows::kNone;  // (with them, every node is held: above)
     o.restore_features = restore;  // kOff: the fit's own result
+    o.edge_sliding = EdgeSliding::kNever;  // the restorings alone (RimNodesSlideAlongTheRims)
     auto out = GenerateMesh(m, o, {});
     EXPECT_TRUE(out.ok()) << out.error().message;
     return out;

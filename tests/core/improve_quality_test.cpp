@@ -6,10 +6,12 @@
 
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "core/fit_boundaries.h"
 #include "core/pipeline.h"
 #include "core/quality.h"
 #include "mesh_checks.h"
@@ -450,6 +452,65 @@ TEST(ImproveQuality, TheActiveSetClimbsWhereTheSoftMinStalls) {
   }
   EXPECT_LT(min_sj[0], kRequiredMinSj) << "the case must stall without the active set";
   EXPECT_GE(min_sj[1], kRequiredMinSj);
+}
+
+// The sharp edges' nodes (SurfaceSlides::edges) of a tilted cylinder fitted by the first
+// attempt alone: sliding (EdgeNodes::kSlideAlongEdge), those on their edges move along them
+// and end on them, within their reach, and the released ones (off their edges) stay put;
+// held (kFixed), none moves. Checked against the slides' own segments and the true rims.
+TEST(ImproveQuality, SharpEdgeNodesSlideAlongTheirEdgesOnly) {
+  Model m = testing::AirBoxWithBubble(40, 4, 36, 1.34);
+  Cylinder c;
+  c.base = {1.23, -23.59, 18.07};
+  c.axis = {0.45, 34.06, -32.99};
+  c.radius = 12.69;
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions o;
+  o.fit.retries.clear();  // the first attempt alone (FitBoundaries runs the retries itself)
+  auto recognized = RecognizeShapes(m, o.recognize, {});
+  ASSERT_TRUE(recognized.ok()) << recognized.error().message;
+  auto planned = PlanRefinement(m, *recognized, o.refine, kDefaultMaxElements, {});
+  ASSERT_TRUE(planned.ok()) << planned.error().message;
+  auto built = BuildMesh(m, *planned, {});
+  ASSERT_TRUE(built.ok()) << built.error().message;
+  auto fit = FitBoundaries(*built, m, recognized->solids, o.fit, {});
+  ASSERT_TRUE(fit.ok()) << fit.error().message;
+  ASSERT_GT(fit->edge_slides.size(), 100u);
+  const SurfaceSlides slides = SurfaceSlidesOf(*fit, recognized->solids);
+  const HexMesh fitted = *built;
+  const double min_before = Min(ScaledJacobians(fitted));
+  auto off_rims = [&](const Eigen::Vector3d& p) { return testing::DistanceFromRims(c, p); };
+  for (const EdgeNodes edges : {EdgeNodes::kFixed, EdgeNodes::kSlideAlongEdge}) {
+    HexMesh mesh = fitted;
+    ImproveOptions io = o.improve;
+    io.edge_nodes = edges;
+    io.curved_nodes = CurvedNodes::kSlideOnSurface;  // one run, the edges sliding from its start
+    io.polish = Polish::kOff;
+    const auto fig = ImproveQuality(mesh, io, {}, &slides);
+    ASSERT_TRUE(fig.ok()) << fig.error().message;
+    EXPECT_GE(Min(ScaledJacobians(mesh)), min_before);
+    EXPECT_EQ(mesh.hexes, fitted.hexes);
+    std::size_t moved = 0, released_moved = 0;
+    for (const EdgeSlide& e : slides.edges) {
+      const Eigen::Vector3d was = fitted.node(e.node), now = mesh.node(e.node);
+      if (!OnEdge(e, was)) {
+        released_moved += now != was;
+        continue;
+      }
+      moved += (now - was).norm() > 1e-9;
+      EXPECT_TRUE(OnEdge(e, now)) << "node " << e.node;
+      EXPECT_LE((now - e.anchor).norm(), e.reach * (1 + 1e-12)) << "node " << e.node;
+      EXPECT_LE(off_rims(now), fit->max_tessellation_deviation + 1e-9) << "node " << e.node;
+    }
+    EXPECT_EQ(released_moved, 0u);
+    if (edges == EdgeNodes::kSlideAlongEdge) {
+      EXPECT_GT(moved, 0u);
+      EXPECT_GT(fig->edge_nodes, 0u);
+    } else {
+      EXPECT_EQ(moved, 0u);
+      EXPECT_EQ(fig->edge_nodes, 0u);
+    }
+  }
 }
 
 }  // namespace

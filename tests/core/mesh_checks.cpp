@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "core/hex_numbering.h"
 #include "core/quality.h"
@@ -125,6 +126,17 @@ std::string CheckBubbles(const HexMesh& mesh, const std::vector<Bubble>& bubbles
                std::to_string(LongestEdge(mesh, h)) + " > " + std::to_string(bubbles[b].size);
   }
   return "";
+}
+
+double DistanceFromRims(const Cylinder& c, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d u = c.axis.normalized();
+  double off = std::numeric_limits<double>::infinity();
+  for (const double t_rim : {0.0, c.axis.norm()}) {
+    const Eigen::Vector3d d = p - c.base - t_rim * u;
+    const double t = d.dot(u);
+    off = std::min(off, std::hypot(t, (d - t * u).norm() - c.radius));
+  }
+  return off;
 }
 
 Model ECoreModel(bool vertex_bubbles) {

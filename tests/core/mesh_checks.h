@@ -31,6 +31,10 @@ double LongestEdge(const HexMesh& mesh, std::size_t h);
 
 Model ECoreModel(bool vertex_bubbles);
 
+// The distance of p from the nearer of cylinder c's two rims (the circles where its wall meets
+// its caps).
+double DistanceFromRims(const Cylinder& c, const Eigen::Vector3d& p);
+
 // An air box (material 1, "air") from -half to half on every axis, of base size `base_size`,
 // with one bubble at the origin of `bubble_radius` and `bubble_size` (model length units).
 Model AirBoxWithBubble(double half, double base_size, double bubble_radius, double bubble_size);

@@ -134,17 +134,8 @@ TEST(RestoreFeatureNodes, SlidingSurfaceNodesPutBackMoreRimNodes) {
   auto fit = FitBoundaries(*mesh, m, recognized->solids, WithAttempt(o.fit, o.fit.retries.front()), {});
   ASSERT_TRUE(fit.ok()) << fit.error().message;
   ASSERT_EQ(fit->released_nodes.size(), 2u);
-  SurfaceSlides slides;
-  for (const SurfaceNode& n : fit->surface_nodes) {
-    slides.nodes.push_back(n.node);
-    slides.surface.push_back(n.body);
-  }
-  const PreparedSolid& solid = *recognized->solids.by_body[0];
-  slides.project = [&](int, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* normal) {
-    const SurfacePoint sp = solid.index->Closest(p);
-    *on = sp.point;
-    *normal = sp.normal;
-  };
+  SurfaceSlides slides = SurfaceSlidesOf(*fit, recognized->solids);
+  slides.edges.clear();  // the surfaces' nodes alone (the rims' slides: RimNodesSlideAlongTheRims)
   ASSERT_TRUE(ImproveQuality(*mesh, o.improve, {}, &slides).ok());
   RestoreOptions ro;
   ro.improve = o.improve;

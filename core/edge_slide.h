@@ -1,0 +1,71 @@
+// A node on a sharp edge of a fitted solid that the improvement stage may slide along the edge
+// (one degree of freedom), like the curved surfaces' nodes slide on their surfaces (SurfaceSlides).
+//
+// Why: held where the fit put them, the rim nodes of an obliquely met edge pin the hexes around
+// them: some stay below the bar with the nodes on the edge, so the fit lets those nodes go
+// (FeatureNodes::kReleaseWherePoor) and the edge is rounded there. The fit's own untangling
+// already moves them along their edges (Fitter::UntangleRounds); the max-min ascent then can too.
+//
+// The edge is carried as its own segments near the node (a piece of the solid's tessellated
+// feature polyline), so a step needs no search of the whole surface and the slide cannot run
+// onto another edge: a place farther than `reach` from `anchor` is refused, and every segment
+// within kEdgeWindow * reach of the anchor is kept, which holds the closest point of the whole
+// edge to any point within `reach` of the anchor (that point is at most reach from the anchor,
+// which is on the edge, so the closest point is within 2 * reach of it).
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace hexmesh {
+
+inline constexpr double kEdgeWindow = 2.5;
+
+struct EdgeSlide {
+  std::uint32_t node = 0;
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  // its place on the edge when the fit ended (length units)
+  double reach = 0.0;  // how far from anchor it may go (length units; the fit's local size there)
+  // The edge's segments within kEdgeWindow * reach of the anchor: ends 2k and 2k + 1.
+  std::vector<Eigen::Vector3d> segments;
+};
+
+// The point of the slide's segments closest to p, and the unit tangent of that segment (its
+// sign is the segment's). False when the slide has no segment.
+inline bool ClosestOnEdge(const EdgeSlide& e, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* tangent) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k + 1 < e.segments.size(); k += 2) {
+    const Eigen::Vector3d& a = e.segments[k];
+    const Eigen::Vector3d d = e.segments[k + 1] - a;
+    const double dd = d.squaredNorm();
+    if (!(dd > 0)) continue;
+    const double t = std::clamp((p - a).dot(d) / dd, 0.0, 1.0);
+    const Eigen::Vector3d x = a + t * d;
+    const double dist = (x - p).squaredNorm();
+    if (dist < best) {
+      best = dist;
+      *on = x;
+      *tangent = d / std::sqrt(dd);
+    }
+  }
+  return best < std::numeric_limits<double>::infinity();
+}
+
+// The slide of `node` in `slides` (sorted by node), or null.
+inline const EdgeSlide* FindEdgeSlide(const std::vector<EdgeSlide>& slides, std::uint32_t node) {
+  const auto it = std::lower_bound(slides.begin(), slides.end(), node,
+                                   [](const EdgeSlide& e, std::uint32_t v) { return e.node < v; });
+  return it != slides.end() && it->node == node ? &*it : nullptr;
+}
+
+// Whether p is on the slide's edge: within kOnEdgeTolerance of its reach from the closest point.
+inline constexpr double kOnEdgeTolerance = 1e-9;
+inline bool OnEdge(const EdgeSlide& e, const Eigen::Vector3d& p) {
+  Eigen::Vector3d on, t;
+  return ClosestOnEdge(e, p, &on, &t) && (on - p).norm() <= kOnEdgeTolerance * e.reach;
+}
+
+}  // namespace hexmesh
