@@ -52,7 +52,8 @@ void PrintQualityTable(std::ostream& out, const v1::QualityReport& r, const std:
         << Fmt("%.2f", im.target_min_sj()) << " (" << im.nodes_moved() << " nodes moved)\n";
     if (im.polished())
       out << "  polished         min " << Fmt("%.4f", im.min_sj_before_polish()) << " -> "
-          << Fmt("%.4f", im.min_sj_after()) << " (towards " << Fmt("%.2f", im.polish_target()) << ")\n";
+          << Fmt("%.4f", im.min_sj_after()) << " (towards " << Fmt("%.2f", im.polish_target()) << "; "
+          << im.hexes_below_polish_target_after() << " hexes still below it)\n";
   }
   if (r.has_fit() && r.fit().solids() > 0) {
     const v1::FitStats& f = r.fit();

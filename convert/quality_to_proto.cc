@@ -87,6 +87,7 @@ v1::QualityReport QualityToProto(const MeshResult& result, const std::string& na
     pi->set_polished(true);
     pi->set_polish_target(f.polish_target);
     pi->set_min_sj_before_polish(f.min_sj_before_polish);
+    pi->set_hexes_below_polish_target_after(U32(f.hexes_below_polish_target_after));
   }
 
   const FitFigures& fit = result.fit;

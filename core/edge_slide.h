@@ -6,12 +6,13 @@
 // (FeatureNodes::kReleaseWherePoor) and the edge is rounded there. The fit's own untangling
 // already moves them along their edges (Fitter::UntangleRounds); the max-min ascent then can too.
 //
-// The edge is carried as its own segments near the node (a piece of the solid's tessellated
-// feature polyline), so a step needs no search of the whole surface and the slide cannot run
-// onto another edge: a place farther than `reach` from `anchor` is refused, and every segment
-// within kEdgeWindow * reach of the anchor is kept, which holds the closest point of the whole
-// edge to any point within `reach` of the anchor (that point is at most reach from the anchor,
-// which is on the edge, so the closest point is within 2 * reach of it).
+// The edge is carried as its own segments near the node (the piece of the solid's tessellated
+// feature polyline through the node's place, up to the edge's corners), so a step needs no
+// search of the whole surface and the slide cannot run onto another edge or round a corner:
+// a place farther than `reach` from `anchor` is refused, and the piece within kEdgeWindow local
+// sizes of the anchor is kept. A step starts on the edge within reach of the anchor and moves
+// at most 0.2 of the node's shortest hex edge (ImproveQuality's line search), so the piece holds
+// the closest point of the edge to it (within 2 * reach + that step of the anchor).
 #pragma once
 
 #include <Eigen/Core>
@@ -28,8 +29,10 @@ inline constexpr double kEdgeWindow = 2.5;
 struct EdgeSlide {
   std::uint32_t node = 0;
   Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  // its place on the edge when the fit ended (length units)
-  double reach = 0.0;  // how far from anchor it may go (length units; the fit's local size there)
-  // The edge's segments within kEdgeWindow * reach of the anchor: ends 2k and 2k + 1.
+  // How far from anchor it may go (length units): the fit's local size there, or half the way
+  // to the nearest corner of the piece when that is less.
+  double reach = 0.0;
+  // The piece of the edge near the anchor (within kEdgeWindow local sizes): ends 2k and 2k + 1.
   std::vector<Eigen::Vector3d> segments;
 };
 

@@ -204,11 +204,33 @@ void Fitter::CollectSurfaceNodes(const Incidence& inc) {
   }
   std::sort(fig_.surface_nodes.begin(), fig_.surface_nodes.end(),
             [](const SurfaceNode& a, const SurfaceNode& b) { return a.node < b.node; });
-  // The nodes on a sharp edge (two patches), released or not, with the edge's segments near
-  // their place on it (a released node's: where ReturnToEdges would put it).
+  CollectEdgeSlides(inc);
+}
+
+void Fitter::CollectEdgeSlides(const Incidence& inc) {
   fig_.edge_slides.clear();
   std::unordered_map<std::uint32_t, Eigen::Vector3d> released_at;
   for (const ReleasedFeatureNode& r : fig_.released_nodes) released_at.emplace(r.node, r.on_edge);
+  // Per solid, the corners of its feature edges: vertices where edges of two patch pairs meet
+  // or where an edge ends (not two edges of its pair). A slide stops short of them.
+  std::unordered_map<int, std::unordered_set<std::uint32_t>> corners_of;
+  auto corners = [&](int solid) -> const std::unordered_set<std::uint32_t>& {
+    auto it = corners_of.find(solid);
+    if (it != corners_of.end()) return it->second;
+    std::unordered_map<std::uint32_t, std::pair<std::uint64_t, int>> seen;  // vertex -> first pair, edges
+    std::unordered_set<std::uint32_t> out;
+    for (const SurfaceFeatures::Edge& se : FeaturesOf(solid).sharp) {
+      const std::uint64_t pair = (std::uint64_t(std::uint32_t(se.pa)) << 32) | std::uint32_t(se.pb);
+      for (const std::uint32_t x : {se.a, se.b}) {
+        auto [at, fresh] = seen.try_emplace(x, pair, 0);
+        if (at->second.first != pair) out.insert(x);
+        ++at->second.second;
+      }
+    }
+    for (const auto& [x, pe] : seen)
+      if (pe.second != 2) out.insert(x);
+    return corners_of.emplace(solid, std::move(out)).first->second;
+  };
   for (const auto& [v, ps] : on_patches_) {
     if (ps.size() != 2) continue;
     const auto pr = projected_.find(v);
@@ -221,22 +243,60 @@ void Fitter::CollectSurfaceNodes(const Incidence& inc) {
     e.node = v;
     const auto rel = released_at.find(v);
     e.anchor = rel != released_at.end() ? rel->second : ClosestOnFeature(pr->second, ps[0], ps[1], Pos(mesh_.xyz, v));
-    e.reach = LocalSize(v);
-    if (!(e.reach > 0) || !std::isfinite(e.reach)) continue;
+    const double size = LocalSize(v);
+    if (!(size > 0) || !std::isfinite(size)) continue;
     const SurfaceFeatures& f = FeaturesOf(pr->second);
     const TriangleSurface& s = SolidOf(pr->second)->index->surface();
-    const double window = kEdgeWindow * e.reach;
-    for (const SurfaceFeatures::Edge& se : f.sharp) {
+    const std::unordered_set<std::uint32_t>& corner = corners(pr->second);
+    // The edge's segments within the window, then only the piece through the anchor's segment
+    // (joined at vertices that are not corners): another piece of the same two patches' edge
+    // nearby (a thin rib) is not this node's.
+    const double window = kEdgeWindow * size;
+    std::vector<std::uint32_t> near;  // indices into f.sharp
+    std::uint32_t nearest = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::uint32_t k = 0; k < f.sharp.size(); ++k) {
+      const SurfaceFeatures::Edge& se = f.sharp[k];
       if (!((se.pa == ps[0] && se.pb == ps[1]) || (se.pa == ps[1] && se.pb == ps[0]))) continue;
-      const Eigen::Vector3d a = s.vertex(se.a), b = s.vertex(se.b), d = b - a;
+      const Eigen::Vector3d a = s.vertex(se.a), d = s.vertex(se.b) - a;
       const double dd = d.squaredNorm();
       if (!(dd > 0)) continue;
       const double t = std::clamp((e.anchor - a).dot(d) / dd, 0.0, 1.0);
-      if ((a + t * d - e.anchor).norm() > window) continue;
-      e.segments.push_back(a);
-      e.segments.push_back(b);
+      const double dist = (a + t * d - e.anchor).norm();
+      if (dist > window) continue;
+      if (dist < best) best = dist, nearest = static_cast<std::uint32_t>(near.size());
+      near.push_back(k);
     }
-    if (!e.segments.empty()) fig_.edge_slides.push_back(std::move(e));
+    if (near.empty()) continue;
+    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> at_vertex;  // -> positions in `near`
+    for (std::uint32_t i = 0; i < near.size(); ++i)
+      for (const std::uint32_t x : {f.sharp[near[i]].a, f.sharp[near[i]].b}) at_vertex[x].push_back(i);
+    std::vector<char> kept(near.size(), 0);
+    std::vector<std::uint32_t> todo = {nearest};
+    kept[nearest] = 1;
+    while (!todo.empty()) {
+      const SurfaceFeatures::Edge& se = f.sharp[near[todo.back()]];
+      todo.pop_back();
+      for (const std::uint32_t x : {se.a, se.b}) {
+        if (corner.count(x)) continue;
+        for (const std::uint32_t j : at_vertex[x])
+          if (!kept[j]) kept[j] = 1, todo.push_back(j);
+      }
+    }
+    // Reach: the local size, but at most half way to a corner of the kept piece (a node at a
+    // corner gets no slide: it stays).
+    double to_corner = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < near.size(); ++i) {
+      if (!kept[i]) continue;
+      const SurfaceFeatures::Edge& se = f.sharp[near[i]];
+      e.segments.push_back(s.vertex(se.a));
+      e.segments.push_back(s.vertex(se.b));
+      for (const std::uint32_t x : {se.a, se.b})
+        if (corner.count(x)) to_corner = std::min(to_corner, (s.vertex(x) - e.anchor).norm());
+    }
+    e.reach = std::min(size, 0.5 * to_corner);
+    if (e.reach < 1e-3 * size) continue;
+    fig_.edge_slides.push_back(std::move(e));
   }
   std::sort(fig_.edge_slides.begin(), fig_.edge_slides.end(),
             [](const EdgeSlide& a, const EdgeSlide& b) { return a.node < b.node; });

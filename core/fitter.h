@@ -628,6 +628,10 @@ class Fitter {
   // FitFigures::surface_nodes: the projected nodes OnlyOnSurfaceOf their solid that are on
   // no sharp edge (fewer than two patches) and were not released from one.
   void CollectSurfaceNodes(const Incidence& inc);
+  // FitFigures::edge_slides (CollectSurfaceNodes calls it): the nodes on one sharp edge (two
+  // patches) that OnlyOnSurfaceOf their solid, released or not, with the piece of their edge
+  // within kEdgeWindow local sizes, reaching at most half way to the piece's corners.
+  void CollectEdgeSlides(const Incidence& inc);
 
   // Descent on the nodes of the touched hexes below untangle_below; the surface nodes of the
   // bodies in `sliding` slide along their surfaces (feature nodes along their edges).

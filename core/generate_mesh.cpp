@@ -135,16 +135,16 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   const bool judge_improved = options.fit_attempt_choice == FitAttemptChoice::kByImprovedMesh &&
                               options.fit.untangling == Untangling::kPoorHexes && !options.fit.retries.empty() &&
                               UsesGeneralMethod(recognition.solids);
-  // RestoreFeatureNodes on `a`'s released nodes with `bar` (its improvement runs go to the
-  // target: it never polishes), its figures added to `a`'s (`first`: the first restoring of `a`, whose nodes
-  // tried and minimum before are the fit's); `a`'s released nodes are those still off after it.
   // The improvement runs' options in the 3D method's attempts: the sharp edges' nodes slide
   // only where options.edge_sliding says (`sliding_edges`: the last restoring's and polish's).
   ImproveOptions improve = options.improve;
   improve.edge_nodes = options.edge_sliding == EdgeSliding::kEverywhere ? EdgeNodes::kSlideAlongEdge : EdgeNodes::kFixed;
   ImproveOptions sliding_edges = options.improve;
   sliding_edges.edge_nodes = EdgeNodes::kSlideAlongEdge;
-  // `improve_with`: the options of its improvement runs.
+  // RestoreFeatureNodes on `a`'s released nodes with `bar` (its improvement runs, with
+  // `improve_with`, go to the target: it never polishes), its figures added to `a`'s (`first`:
+  // the first restoring of `a`, whose nodes tried and minimum before are the fit's); `a`'s
+  // released nodes are those still off after it.
   auto restore = [&](HexMesh& m, FittedAndImproved& a, double bar, const SurfaceSlides& slides, bool first,
                      const ImproveOptions& improve_with, const RunContext& ctx) -> Status {
     RestoreOptions ro;

@@ -774,9 +774,13 @@ Status CheckPolishTarget(const ImproveOptions& options) {
   return Status();
 }
 
-// `slides` when they can be used (surface nodes to slide and a projection, or edge nodes), else null.
-const SurfaceSlides* Usable(const SurfaceSlides* slides) {
-  return slides != nullptr && ((!slides->nodes.empty() && slides->project) || !slides->edges.empty()) ? slides : nullptr;
+// `slides` when they can be used (surface nodes to slide and a projection, or edge nodes that
+// options let slide), else null.
+const SurfaceSlides* Usable(const SurfaceSlides* slides, const ImproveOptions& options) {
+  if (slides == nullptr) return nullptr;
+  const bool surfaces = !slides->nodes.empty() && slides->project;
+  const bool edges = !slides->edges.empty() && options.edge_nodes == EdgeNodes::kSlideAlongEdge;
+  return surfaces || edges ? slides : nullptr;
 }
 
 }  // namespace
@@ -784,7 +788,7 @@ const SurfaceSlides* Usable(const SurfaceSlides* slides) {
 Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& options, const ImproveFigures& so_far,
                                      const RunContext& ctx, const SurfaceSlides* slides) {
   if (Status s = CheckPolishTarget(options); !s) return s.error();
-  const SurfaceSlides* usable = Usable(slides);
+  const SurfaceSlides* usable = Usable(slides, options);
   const bool polish = options.mode != ImproveMode::kOff && options.max_sweeps > 0 &&
                       options.polish_target > options.target_min_sj && so_far.min_sj_after < options.polish_target &&
                       so_far.min_sj_after > 0.0 &&
@@ -817,7 +821,7 @@ Result<ImproveFigures> PolishQuality(HexMesh& mesh, const ImproveOptions& option
 Result<ImproveFigures> ImproveQuality(HexMesh& mesh, const ImproveOptions& options, const RunContext& ctx,
                                       const SurfaceSlides* slides) {
   if (Status s = CheckPolishTarget(options); !s) return s.error();
-  auto fig = ImproveToTarget(mesh, options, ctx, Usable(slides), -2.0, nullptr);
+  auto fig = ImproveToTarget(mesh, options, ctx, Usable(slides, options), -2.0, nullptr);
   if (!fig) return fig;
   return PolishQuality(mesh, options, *fig, ctx, slides);
 }

@@ -66,10 +66,11 @@ struct SurfaceSlides {
   // The point of surface `s` closest to p, and the unit outward normal there. Must be
   // deterministic and thread-compatible (called from the caller's thread only).
   std::function<void(int s, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* normal)> project;
-  // Sorted by node, none of them among `nodes`. A node slides along its edge only while it is
-  // on it (within 1e-9 of its reach: a node the fit let go and nothing put back stays put), in
-  // the runs where the surfaces' nodes slide; a step is refused beyond the reach or where the
-  // edge turns by more than 30 degrees (onto another edge at a corner).
+  // Sorted by node, none of them among `nodes`. With ImproveOptions::edge_nodes
+  // kSlideAlongEdge, a node slides along its edge only while it is on it (within 1e-9 of its
+  // reach: a node the fit let go and nothing put back stays put), in the runs where the
+  // surfaces' nodes slide; a step is refused beyond the reach or where the tessellated edge
+  // turns by more than 30 degrees.
   std::vector<EdgeSlide> edges;
 };
 
@@ -89,11 +90,13 @@ enum class CurvedNodes {
 
 // How the nodes in SurfaceSlides::edges move (in the runs where the surfaces' nodes slide, as
 // curved_nodes says). Held, the rim nodes of an edge the lattice meets obliquely pin the hexes
-// around them; sliding, they even out along the rim (the 117 tilted cylinders of
-// bench/fit3d_speed.py: see bench/results/2026-12-21-edge-slides.txt).
+// around them; sliding, they even out along the rim. Greedy like the rest of the ascent: slid
+// in every run, the 117 tilted cylinders of bench/fit3d_speed.py lost rim nodes in 3 cases and
+// gained in 1, so GenerateMesh slides them only in a last restoring (GenerateOptions::edge_sliding,
+// which sets this; bench/results/2026-12-21-edge-slides.txt).
 enum class EdgeNodes {
-  kFixed,           // they stay put
-  kSlideAlongEdge,  // each slides along its edge, within its reach (default)
+  kFixed,           // they stay put (default)
+  kSlideAlongEdge,  // each slides along its edge, within its reach
 };
 
 // Whether the stage goes on past target_min_sj to ImproveOptions::polish_target. The 3D
@@ -109,9 +112,9 @@ enum class EdgeNodes {
 // with quality.polish (the TEAM 7 examples do).
 enum class Polish {
   kOff,
-  // Only when the stage is given fitted surfaces to slide on (a non-empty SurfaceSlides with
-  // `project`, whatever curved_nodes says; GenerateMesh gives them to the polish for models
-  // the 3D method fits only) (default).
+  // Only when the stage is given fitted surfaces to slide on (a SurfaceSlides with nodes and
+  // `project`, or edges that edge_nodes lets slide, whatever curved_nodes says; GenerateMesh
+  // gives them to the polish for models the 3D method fits only) (default).
   kWithCurvedSurfaces,
   kAlways,
 };
@@ -136,7 +139,7 @@ struct ImproveOptions {
   int steps_per_visit = 1;
   Ascent ascent = Ascent::kSoftMinAndActiveSet;
   CurvedNodes curved_nodes = CurvedNodes::kSlideWherePoor;
-  EdgeNodes edge_nodes = EdgeNodes::kSlideAlongEdge;
+  EdgeNodes edge_nodes = EdgeNodes::kFixed;
   // After the target, the stage runs once more with this as its target (the curved surfaces'
   // nodes as curved_nodes says) when `polish` applies, the minimum is below it and no hex is
   // left inverted (the first run went through every level up to its target and left them:
@@ -158,7 +161,7 @@ struct ImproveFigures {
   std::uint64_t free_nodes = 0;      // of them, the ones free to move (inside one material)
   std::uint64_t sliding_nodes = 0;   // the ones that may slide within a boundary plane
   std::uint64_t surface_nodes = 0;   // the ones that may slide on a curved surface (SurfaceSlides)
-  std::uint64_t edge_nodes = 0;      // the ones that may slide along a sharp edge (SurfaceSlides::edges)
+  std::uint64_t edge_nodes = 0;      // the ones that may slide along a sharp edge (SurfaceSlides::edges; the first run's, as the others)
   std::uint64_t nodes_moved = 0;     // free nodes whose position changed
   std::uint64_t hexes_touched = 0;   // hexes incident to a work node (the only ones that can change)
   int sweeps = 0;

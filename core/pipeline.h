@@ -200,14 +200,16 @@ enum class RestoreFeatures {
 // edges along them (ImproveOptions::edge_nodes; FitFigures::edge_slides).
 enum class EdgeSliding {
   kNever,  // they stay where the fit and the restorings put them
-  // Once more RestoreFeatureNodes, after the restorings restore_features asks for, on the nodes
-  // still off their edges, with the edges' nodes sliding; then the polish again (default). The
-  // attempts that hold every node without it are unchanged. The 117 tilted cylinders:
-  // bench/results/2026-12-21-edge-slides.txt.
+  // Once more RestoreFeatureNodes, after the restorings restore_features asks for (not with
+  // kOff), on the nodes still off their edges, with the edges' nodes sliding; then the polish
+  // again where it ran (without it, as after the first restoring, the minimum may end lower,
+  // at or above the bar) (default). The attempts that hold every node without it are
+  // unchanged. The 117 tilted cylinders: bench/results/2026-12-21-edge-slides.txt.
+  // GenerateMesh sets ImproveOptions::edge_nodes from this (the request's is not used).
   kLastRestoring,
   // In every improvement run (the stage, the restorings, the polishes). Greedy and path
   // dependent: of the 9 tilted cylinders with nodes off, one held every node where it had one
-  // off, one the reverse.
+  // off, while 53, 67 and 77 ended with a node more off each (20 off in all instead of 18).
   kEverywhere,
 };
 

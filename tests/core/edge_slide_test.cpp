@@ -44,6 +44,20 @@ TEST(EdgeSlide, ClosestPointAndTangent) {
   }
 }
 
+// Feature polylines are not oriented (each segment by its vertex order): the tangent is the
+// segment's own, so it flips where a segment runs the other way.
+TEST(EdgeSlide, TheTangentIsTheSegmentsOwnDirection) {
+  EdgeSlide e = LPiece();
+  e.segments = {{2, 0, 0}, {0, 0, 0}, {2, 2, 0}, {2, 0, 0}};  // both reversed
+  Eigen::Vector3d on, t;
+  ASSERT_TRUE(ClosestOnEdge(e, {1, 0.5, 0}, &on, &t));
+  EXPECT_LT((on - Eigen::Vector3d(1, 0, 0)).norm(), 1e-15);
+  EXPECT_LT((t - Eigen::Vector3d(-1, 0, 0)).norm(), 1e-15);
+  ASSERT_TRUE(ClosestOnEdge(e, {3, 1, 0}, &on, &t));
+  EXPECT_LT((on - Eigen::Vector3d(2, 1, 0)).norm(), 1e-15);
+  EXPECT_LT((t - Eigen::Vector3d(0, -1, 0)).norm(), 1e-15);
+}
+
 TEST(EdgeSlide, OnTheEdgeWithinAFractionOfTheReach) {
   EdgeSlide e = LPiece();
   EXPECT_TRUE(OnEdge(e, {1.5, 0, 0}));

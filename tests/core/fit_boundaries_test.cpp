@@ -1095,9 +1095,11 @@ TEST(FitBoundaries, RimNodesSlideAlongTheRims) {
   const auto after = GenerateMesh(m, sliding, {});
   ASSERT_TRUE(before.ok()) << before.error().message;
   ASSERT_TRUE(after.ok()) << after.error().message;
-  EXPECT_EQ(before->fit.min_sj_after_fit, after->fit.min_sj_after_fit);  // the same fit
   EXPECT_GT(before->fit.feature_nodes_released, 0u);
   EXPECT_LT(after->fit.feature_nodes_released, before->fit.feature_nodes_released);
+  EXPECT_EQ(after->restore.tried, before->restore.tried);  // the same fit's released nodes
+  EXPECT_EQ(after->fit.feature_nodes_released + after->restore.restored,
+            before->fit.feature_nodes_released + before->restore.restored);
   // The rim nodes: those on the rim circles (within 2e-3) in the mesh before; after, every
   // one of them is still within the tessellation's deviation of a rim, and some moved.
   auto off_rims = [&](const Eigen::Vector3d& p) { return testing::DistanceFromRims(c, p); };
@@ -1112,6 +1114,15 @@ TEST(FitBoundaries, RimNodesSlideAlongTheRims) {
   EXPECT_GT(on_rims, 100u);
   EXPECT_GT(moved, 0u);
   EXPECT_LE(farthest, after->fit.max_tessellation_deviation + 1e-9);
+  // And the rim nodes of the mesh after, the ones put back included: each edge node of the fit
+  // that is not among those still released is on a rim.
+  std::set<std::uint32_t> still_off;
+  for (const ReleasedFeatureNode& r : after->fit.released_nodes) still_off.insert(r.node);
+  double farthest_after = 0.0;
+  for (const EdgeSlide& e : after->fit.edge_slides)
+    if (!still_off.count(e.node)) farthest_after = std::max(farthest_after, off_rims(after->mesh.node(e.node)));
+  EXPECT_GT(after->fit.edge_slides.size(), 100u);
+  EXPECT_LE(farthest_after, after->fit.max_tessellation_deviation + 1e-9);
   // Held rims leave about one and a half bubble sizes (1.34) between nodes at most
   // (bench/tilted_cylinders.py --rims); a node off a rim leaves about twice the spacing.
   for (const double t : {0.0, c.axis.norm()}) EXPECT_LE(LargestRimGap(after->mesh, c, t), 1.5 * 1.34) << "rim " << t;
