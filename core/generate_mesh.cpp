@@ -238,10 +238,13 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       }
     }
     if (options.edge_sliding == EdgeSliding::kLastRestoring && options.restore_features != RestoreFeatures::kOff &&
-        !out.fit.released_nodes.empty() && !slides.edges.empty()) {
+        !out.fit.released_nodes.empty() && !slides.edges.empty() &&
+        out.improve.min_sj_after >= fit.retry_below) {
       // The nodes still off their edges, once more, with the edges' nodes sliding along them
       // (the restored ones' neighbours even out along the edge where they would pin a hex), and
-      // the polish again with them sliding.
+      // the polish again with them sliding. Only in an attempt at the bar: one below it loses
+      // to any at it in the judge whatever its edges (case 65 of the 117: its first six
+      // attempts, left inverted, doubled the restorings' time for nothing).
       const std::uint64_t restored_before = out.restore.restored;
       if (Status s = restore(m, out, fit.retry_below, slides, /*first=*/false, sliding_edges, ctx); !s) return s.error();
       if (out.restore.restored > restored_before && out.improve.polished) {

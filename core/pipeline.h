@@ -201,7 +201,8 @@ enum class RestoreFeatures {
 enum class EdgeSliding {
   kNever,  // they stay where the fit and the restorings put them
   // Once more RestoreFeatureNodes, after the restorings restore_features asks for (not with
-  // kOff), on the nodes still off their edges, with the edges' nodes sliding; then the polish
+  // kOff), in an attempt at the fit's bar (FitOptions::retry_below) after them, on the nodes
+  // still off their edges, with the edges' nodes sliding; then the polish
   // again where it ran (without it, as after the first restoring, the minimum may end lower,
   // at or above the bar) (default). The attempts that hold every node without it are
   // unchanged. The 117 tilted cylinders: bench/results/2026-12-21-edge-slides.txt.

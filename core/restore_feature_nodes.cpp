@@ -56,6 +56,10 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
   // One try: the nodes of `set` onto their edges, the stage, and the check; kept, or the mesh
   // back as it was (then `sj` holds the try's values, for choosing what to drop).
   std::vector<char> done(released.size(), 0);  // back on its edge in the kept mesh
+  // Tried alone from the mesh as it is and not kept: the stage is deterministic, so trying it
+  // alone again before another try is kept would do the same run for the same answer (a
+  // round left with one node, then its single).
+  std::vector<char> failed_alone(released.size(), 0);
   auto attempt = [&](const std::vector<char>& set) -> Result<bool> {
     if (ctx.cancelled()) return Cancelled("cancelled while putting nodes back onto sharp edges");
     const std::vector<double> saved = mesh.xyz;
@@ -72,12 +76,15 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
     const double m = sj.empty() ? 1.0 : *std::min_element(sj.begin(), sj.end());
     if (m >= floor && m > 0) {
       for (std::size_t i = 0; i < released.size(); ++i) done[i] = done[i] || set[i];
+      std::fill(failed_alone.begin(), failed_alone.end(), 0);
       fig.min_sj_after = m;
       fig.hexes_below_target_after = count_below_target();
       fig.nodes_moved += improved->nodes_moved;
       return true;
     }
     mesh.xyz = saved;
+    if (std::count(set.begin(), set.end(), 1) == 1)
+      failed_alone[static_cast<std::size_t>(std::find(set.begin(), set.end(), 1) - set.begin())] = 1;
     return false;
   };
   // 1. All of them; where hexes stay below the floor, those hexes' released nodes stay
@@ -97,7 +104,7 @@ Result<RestoreFigures> RestoreFeatureNodes(HexMesh& mesh, const std::vector<Rele
   // 2. Those still released, one at a time (up to max_single), from the mesh as kept.
   int singles = 0;
   for (std::size_t i = 0; i < released.size() && singles < options.max_single; ++i) {
-    if (done[i]) continue;
+    if (done[i] || failed_alone[i]) continue;
     std::vector<char> one(released.size(), 0);
     one[i] = 1;
     ++singles;

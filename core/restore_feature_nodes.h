@@ -6,8 +6,8 @@
 // back onto its edge, the stage runs again, and the result is kept when no hex ends below the
 // floor (the bar, or the mesh's minimum before, if that is lower). Otherwise the mesh goes
 // back to how it was, the released nodes at the poorest hexes stay released, and the others
-// are tried again, for a few rounds; then each node still released alone. The mesh is
-// unchanged unless a try is kept.
+// are tried again, for a few rounds; then each node still released alone (but one a round
+// already tried alone from the same mesh). The mesh is unchanged unless a try is kept.
 #pragma once
 
 #include <cstdint>
