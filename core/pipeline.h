@@ -205,7 +205,10 @@ enum class EdgeSliding {
   // still off their edges, with the edges' nodes sliding; then the polish
   // again where it ran (without it, as after the first restoring, the minimum may end lower,
   // at or above the bar) (default). The attempts that hold every node without it are
-  // unchanged. The 117 tilted cylinders: bench/results/2026-12-21-edge-slides.txt.
+  // unchanged, but the judge may now stop at an earlier attempt that holds every node with it:
+  // of the 117 tilted cylinders, 15 rim nodes off instead of 18 and 396 attempts instead of
+  // 453; 7 cases with their rims held already keep an earlier attempt, 3 with a higher minimum
+  // and 4 with a lower one (at or above the target; bench/results/2026-12-21-edge-slides.txt).
   // GenerateMesh sets ImproveOptions::edge_nodes from this (the request's is not used).
   kLastRestoring,
   // In every improvement run (the stage, the restorings, the polishes). Greedy and path
