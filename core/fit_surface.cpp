@@ -204,7 +204,7 @@ std::optional<Eigen::Vector3d> Fitter::NearestOnFeature(int solid, int pa, int p
   double best = std::numeric_limits<double>::infinity();
   std::optional<Eigen::Vector3d> q;
   for (const auto& e : f.sharp) {
-    if (!((e.pa == pa && e.pb == pb) || (e.pa == pb && e.pb == pa))) continue;
+    if (!e.Between(pa, pb)) continue;
     const Eigen::Vector3d a = s.vertex(e.a), b = s.vertex(e.b), d = b - a;
     const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
     const Eigen::Vector3d x = a + t * d;

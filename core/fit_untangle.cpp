@@ -197,10 +197,7 @@ void Fitter::CollectSurfaceNodes(const Incidence& inc) {
   for (const auto& [v, solid] : projected_) {
     if (released_.count(v)) continue;  // the domain sides are OnlyOnSurfaceOf's Constraints
     if (const auto on = on_patches_.find(v); on != on_patches_.end() && on->second.size() >= 2) continue;
-    bool mixed = false;
-    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && !mixed; ++it)
-      mixed = mesh_.hex_material[*it] != mesh_.hex_material[*inc.begin(v)];
-    if (mixed && OnlyOnSurfaceOf(inc, v, solid)) fig_.surface_nodes.push_back({v, solid});
+    if (MixedAt(inc, v) && OnlyOnSurfaceOf(inc, v, solid)) fig_.surface_nodes.push_back({v, solid});
   }
   std::sort(fig_.surface_nodes.begin(), fig_.surface_nodes.end(),
             [](const SurfaceNode& a, const SurfaceNode& b) { return a.node < b.node; });
@@ -235,10 +232,7 @@ void Fitter::CollectEdgeSlides(const Incidence& inc) {
     if (ps.size() != 2) continue;
     const auto pr = projected_.find(v);
     if (pr == projected_.end()) continue;
-    bool mixed = false;
-    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v) && !mixed; ++it)
-      mixed = mesh_.hex_material[*it] != mesh_.hex_material[*inc.begin(v)];
-    if (!mixed || !OnlyOnSurfaceOf(inc, v, pr->second)) continue;
+    if (!MixedAt(inc, v) || !OnlyOnSurfaceOf(inc, v, pr->second)) continue;
     EdgeSlide e;
     e.node = v;
     const auto rel = released_at.find(v);
@@ -257,7 +251,7 @@ void Fitter::CollectEdgeSlides(const Incidence& inc) {
     double best = std::numeric_limits<double>::infinity();
     for (std::uint32_t k = 0; k < f.sharp.size(); ++k) {
       const SurfaceFeatures::Edge& se = f.sharp[k];
-      if (!((se.pa == ps[0] && se.pb == ps[1]) || (se.pa == ps[1] && se.pb == ps[0]))) continue;
+      if (!se.Between(ps[0], ps[1])) continue;
       const Eigen::Vector3d a = s.vertex(se.a), d = s.vertex(se.b) - a;
       const double dd = d.squaredNorm();
       if (!(dd > 0)) continue;

@@ -181,6 +181,7 @@ struct SurfaceFeatures {
   struct Edge {
     std::uint32_t a, b;  // vertices
     int pa, pb;          // patches, pa < pb
+    bool Between(int p, int q) const { return (pa == p && pb == q) || (pa == q && pb == p); }
   };
   std::vector<Edge> sharp;
   bool any() const { return !sharp.empty(); }
@@ -625,6 +626,12 @@ class Fitter {
   // outline corner of the 2.5D method, on no domain side, rectilinear interface or exact
   // plane of the solid (Constraints), and every interface face at v is the solid's.
   bool OnlyOnSurfaceOf(const Incidence& inc, std::uint32_t v, int solid) const;
+  // Whether the hexes at node v are of more than one material.
+  bool MixedAt(const Incidence& inc, std::uint32_t v) const {
+    for (const std::uint32_t* it = inc.begin(v); it != inc.end(v); ++it)
+      if (mesh_.hex_material[*it] != mesh_.hex_material[*inc.begin(v)]) return true;
+    return false;
+  }
   // FitFigures::surface_nodes: the projected nodes OnlyOnSurfaceOf their solid that are on
   // no sharp edge (fewer than two patches) and were not released from one.
   void CollectSurfaceNodes(const Incidence& inc);
