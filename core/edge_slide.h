@@ -22,6 +22,8 @@
 #include <limits>
 #include <vector>
 
+#include "core/closest_on_segment.h"
+
 namespace hexmesh {
 
 inline constexpr double kEdgeWindow = 2.5;
@@ -45,8 +47,7 @@ inline bool ClosestOnEdge(const EdgeSlide& e, const Eigen::Vector3d& p, Eigen::V
     const Eigen::Vector3d d = e.segments[k + 1] - a;
     const double dd = d.squaredNorm();
     if (!(dd > 0)) continue;
-    const double t = std::clamp((p - a).dot(d) / dd, 0.0, 1.0);
-    const Eigen::Vector3d x = a + t * d;
+    const Eigen::Vector3d x = ClosestOnSegment(p, a, e.segments[k + 1]);
     const double dist = (x - p).squaredNorm();
     if (dist < best) {
       best = dist;
@@ -67,7 +68,7 @@ inline const EdgeSlide* FindEdgeSlide(const std::vector<EdgeSlide>& slides, std:
 // Whether p is on the slide's edge: within kOnEdgeTolerance of its reach from the closest point.
 inline constexpr double kOnEdgeTolerance = 1e-9;
 inline bool OnEdge(const EdgeSlide& e, const Eigen::Vector3d& p) {
-  Eigen::Vector3d on, t;
+  Eigen::Vector3d on = Eigen::Vector3d::Zero(), t = Eigen::Vector3d::Zero();
   return ClosestOnEdge(e, p, &on, &t) && (on - p).norm() <= kOnEdgeTolerance * e.reach;
 }
 

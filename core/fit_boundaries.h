@@ -313,7 +313,9 @@ struct FitFigures {
   // The 3D method's nodes on a sharp edge of one solid (between two of its patches; not its
   // corners, nor nodes on a domain side or plane), the released ones too, sorted by node: the
   // improvement stage may slide them along the edge (GenerateMesh passes them to ImproveQuality
-  // in SurfaceSlides::edges). Reach: the node's local size.
+  // in SurfaceSlides::edges). Each carries the piece of its edge through its place, up to the
+  // edge's corners; reach: the node's local size, or half the way to the nearer corner of
+  // the piece when that is less (a node that near a corner gets no slide).
   std::vector<EdgeSlide> edge_slides;
   // True when the 2.5D method's hexes were untangled (ExtrudedUntangling::kOn: GenerateMesh's
   // second fit after ImproveQuality left hexes inverted).

@@ -1,6 +1,7 @@
 // The 3D method of boundary fitting (fit_boundaries.h, step 3), up to its untangling: manifold
 // labels, the interface faces, projection onto the true surface with its sharp edges and
 // corners, smoothing along it, and the padding of every material next to it.
+#include "core/closest_on_segment.h"
 #include "core/fitter.h"
 
 namespace hexmesh::fit_detail {
@@ -205,9 +206,7 @@ std::optional<Eigen::Vector3d> Fitter::NearestOnFeature(int solid, int pa, int p
   std::optional<Eigen::Vector3d> q;
   for (const auto& e : f.sharp) {
     if (!e.Between(pa, pb)) continue;
-    const Eigen::Vector3d a = s.vertex(e.a), b = s.vertex(e.b), d = b - a;
-    const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
-    const Eigen::Vector3d x = a + t * d;
+    const Eigen::Vector3d x = ClosestOnSegment(p, s.vertex(e.a), s.vertex(e.b));
     if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
   }
   return q;

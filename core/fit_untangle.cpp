@@ -1,6 +1,7 @@
 // The untangling of boundary fitting (fit_boundaries.h): descent on the nodes of the poor
 // fitted hexes, the release of sharp-edge nodes where holding them leaves hexes poor, and their
 // return onto their edges.
+#include "core/closest_on_segment.h"
 #include "core/fitter.h"
 #include "core/untangle_energy.h"
 
@@ -252,11 +253,8 @@ void Fitter::CollectEdgeSlides(const Incidence& inc) {
     for (std::uint32_t k = 0; k < f.sharp.size(); ++k) {
       const SurfaceFeatures::Edge& se = f.sharp[k];
       if (!se.Between(ps[0], ps[1])) continue;
-      const Eigen::Vector3d a = s.vertex(se.a), d = s.vertex(se.b) - a;
-      const double dd = d.squaredNorm();
-      if (!(dd > 0)) continue;
-      const double t = std::clamp((e.anchor - a).dot(d) / dd, 0.0, 1.0);
-      const double dist = (a + t * d - e.anchor).norm();
+      if (!((s.vertex(se.b) - s.vertex(se.a)).squaredNorm() > 0)) continue;
+      const double dist = (ClosestOnSegment(e.anchor, s.vertex(se.a), s.vertex(se.b)) - e.anchor).norm();
       if (dist > window) continue;
       if (dist < best) best = dist, nearest = static_cast<std::uint32_t>(near.size());
       near.push_back(k);

@@ -22,6 +22,7 @@
 #include <mutex>
 #include <utility>
 
+#include "core/closest_on_segment.h"
 #include "core/exact_predicates.h"
 
 namespace hexmesh {
@@ -674,19 +675,6 @@ std::shared_ptr<const Cut> SolidIndex::Impl::GetCut(int axis, double c) const {
   (void)inserted;
   return it->second;
 }
-
-namespace {
-// Closest point of segment ab to p.
-Eigen::Vector3d ClosestOnSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const Eigen::Vector3d d = b - a;
-  const double l2 = d.squaredNorm();
-  if (!(l2 > 0)) return a;
-  const double t = std::clamp((p - a).dot(d) / l2, 0.0, 1.0);
-  if (t == 0.0) return a;
-  if (t == 1.0) return b;
-  return a + t * d;
-}
-}  // namespace
 
 std::optional<SurfacePoint> SolidIndex::ClosestInPlane(const Eigen::Vector3d& p, int axis, double c) const {
   if (axis < 0 || axis > 2 || !std::isfinite(c)) return std::nullopt;

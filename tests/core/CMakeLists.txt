@@ -1,6 +1,7 @@
 # Unit tests of hexmesh_core, one file per core source they exercise.
 add_executable(hexmesh_core_tests
   check_surface_test.cpp
+  closest_on_segment_test.cpp
   curvature_sizing_test.cpp
   edge_slide_test.cpp
   exact_volumes_test.cpp

@@ -36,7 +36,7 @@ TEST(EdgeSlide, ClosestPointAndTangent) {
       {"past the second's end", {2, 3, 1}, {2, 2, 0}, {0, 1, 0}},
   };
   for (const ClosestRow& r : rows) {
-    Eigen::Vector3d on, t;
+    Eigen::Vector3d on = Eigen::Vector3d::Zero(), t = Eigen::Vector3d::Zero();
     ASSERT_TRUE(ClosestOnEdge(e, r.p, &on, &t)) << r.name;
     EXPECT_LT((on - r.on).norm(), 1e-15) << r.name;
     EXPECT_LT((t - r.tangent).norm(), 1e-15) << r.name;
@@ -49,7 +49,7 @@ TEST(EdgeSlide, ClosestPointAndTangent) {
 TEST(EdgeSlide, TheTangentIsTheSegmentsOwnDirection) {
   EdgeSlide e = LPiece();
   e.segments = {{2, 0, 0}, {0, 0, 0}, {2, 2, 0}, {2, 0, 0}};  // both reversed
-  Eigen::Vector3d on, t;
+  Eigen::Vector3d on = Eigen::Vector3d::Zero(), t = Eigen::Vector3d::Zero();
   ASSERT_TRUE(ClosestOnEdge(e, {1, 0.5, 0}, &on, &t));
   EXPECT_LT((on - Eigen::Vector3d(1, 0, 0)).norm(), 1e-15);
   EXPECT_LT((t - Eigen::Vector3d(-1, 0, 0)).norm(), 1e-15);
@@ -66,7 +66,7 @@ TEST(EdgeSlide, OnTheEdgeWithinAFractionOfTheReach) {
   e.reach = 10.0;  // the tolerance scales with it
   EXPECT_TRUE(OnEdge(e, {1.5, 2e-9, 0}));
   EdgeSlide none;
-  Eigen::Vector3d on, t;
+  Eigen::Vector3d on = Eigen::Vector3d::Zero(), t = Eigen::Vector3d::Zero();
   EXPECT_FALSE(ClosestOnEdge(none, {0, 0, 0}, &on, &t));
   EXPECT_FALSE(OnEdge(none, {0, 0, 0}));
   EdgeSlide degenerate;  // a segment of length 0 is no edge

@@ -1131,6 +1131,124 @@ TEST(FitBoundaries, RimNodesSlideAlongTheRims) {
   EXPECT_NEAR(testing::MeshMaterialVolumes(after->mesh).at(2), exact, 0.005 * exact);
 }
 
+// A tilted cube whose faces are split into n x n squares (two triangles each): its 12 sharp
+// edges have n segments each, joined at vertices that are not corners, and its 8 corners end
+// them. Outward, watertight (the vertices of neighbouring faces are shared).
+struct GridCube {
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d rotation;  // its columns: the cube's edge directions
+  double side;
+  Eigen::Vector3d Corner(int k) const {
+    const Eigen::Vector3d u((k & 1) ? 0.5 : -0.5, (k & 2) ? 0.5 : -0.5, (k & 4) ? 0.5 : -0.5);
+    return centre + rotation * (side * u);
+  }
+};
+
+SurfaceSolid GridCubeSurface(const GridCube& cube, int n) {
+  SurfaceSolid solid;
+  solid.source = "grid cube";
+  TriangleSurface& s = solid.surface;
+  std::map<std::array<int, 3>, std::uint32_t> index;
+  auto vertex = [&](int i, int j, int k) {
+    const auto [it, fresh] = index.try_emplace({i, j, k}, static_cast<std::uint32_t>(s.vertex_count()));
+    if (fresh) {
+      const Eigen::Vector3d u(double(i) / n - 0.5, double(j) / n - 0.5, double(k) / n - 0.5);
+      const Eigen::Vector3d p = cube.centre + cube.rotation * (cube.side * u);
+      s.add_vertex(p.x(), p.y(), p.z());
+    }
+    return it->second;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int end = 0; end <= n; end += n) {
+      const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+      for (int p = 0; p < n; ++p)
+        for (int q = 0; q < n; ++q) {
+          std::array<std::uint32_t, 4> v;
+          const int dp[4] = {0, 1, 1, 0}, dq[4] = {0, 0, 1, 1};
+          for (int c = 0; c < 4; ++c) {
+            std::array<int, 3> ijk{};
+            ijk[axis] = end;
+            ijk[a1] = p + dp[c];
+            ijk[a2] = q + dq[c];
+            v[c] = vertex(ijk[0], ijk[1], ijk[2]);
+          }
+          // (a1, a2, axis) is right-handed: the quad's order 0-1-2-3 faces +axis.
+          if (end == 0) std::swap(v[1], v[3]);
+          s.add_triangle(v[0], v[1], v[2]);
+          s.add_triangle(v[0], v[2], v[3]);
+        }
+    }
+  return solid;
+}
+
+// The edge slides on a body with corners (a tilted cube, FitFigures::edge_slides): each slide
+// carries only its own edge (the segments of the one cube edge its anchor lies on, every one
+// of them within the window, none of the two other edges at either corner), and reaches at
+// most half way to the nearer corner of that edge, so a node cannot slide round a corner or
+// onto it; nodes that near a corner get no slide.
+TEST(FitBoundaries, EdgeSlidesOnABodyWithCornersStopShortOfTheCorners) {
+  const int n = 4;
+  const GridCube cube{{0.31, -0.22, 0.13}, Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(),
+                      13.0};
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{0, 0, 0}, 16, 1.5});
+  m.bodies.push_back({"iron", 2, GridCubeSurface(cube, n)});
+  GenerateOptions options;
+  options.fit.retries.clear();
+  const auto out = GenerateMesh(m, options, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  // The 12 cube edges: corner pairs that differ in one bit.
+  std::vector<std::pair<int, int>> edges;
+  for (int a = 0; a < 8; ++a)
+    for (int bit = 1; bit < 8; bit <<= 1)
+      if (!(a & bit)) edges.push_back({a, a | bit});
+  ASSERT_EQ(edges.size(), 12u);
+  const double tol = 1e-9 * cube.side;
+  auto on_edge = [&](const std::pair<int, int>& e, const Eigen::Vector3d& p) {
+    return PointSegmentDistance(p, cube.Corner(e.first), cube.Corner(e.second)) <= tol;
+  };
+  ASSERT_GT(out->fit.edge_slides.size(), 50u);
+  std::size_t held_back = 0;  // slides whose reach the nearer corner set
+  for (const EdgeSlide& s : out->fit.edge_slides) {
+    SCOPED_TRACE("node " + std::to_string(s.node));
+    // The anchor lies on exactly one cube edge, and not at its corners.
+    std::vector<std::pair<int, int>> its;
+    for (const auto& e : edges)
+      if (on_edge(e, s.anchor)) its.push_back(e);
+    ASSERT_EQ(its.size(), 1u);
+    const Eigen::Vector3d a = cube.Corner(its[0].first), b = cube.Corner(its[0].second);
+    const double to_corner = std::min((s.anchor - a).norm(), (s.anchor - b).norm());
+    EXPECT_GT(s.reach, 0.0);
+    EXPECT_LE(s.reach, 0.5 * to_corner + tol);
+    held_back += std::abs(s.reach - 0.5 * to_corner) <= tol;
+    // Its segments: all on that edge, and every segment of the edge within 2.5 reaches of the
+    // anchor among them (the piece is joined across the edge's inner vertices).
+    ASSERT_FALSE(s.segments.empty());
+    std::set<int> pieces;  // the edge's segments (k of n) carried
+    for (std::size_t k = 0; k + 1 < s.segments.size(); k += 2) {
+      EXPECT_TRUE(on_edge(its[0], s.segments[k]) && on_edge(its[0], s.segments[k + 1]));
+      const double t = ((0.5 * (s.segments[k] + s.segments[k + 1]) - a).dot(b - a)) / (b - a).squaredNorm();
+      pieces.insert(static_cast<int>(std::floor(t * n)));
+    }
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector3d p0 = a + (b - a) * (double(k) / n), p1 = a + (b - a) * (double(k + 1) / n);
+      if (PointSegmentDistance(s.anchor, p0, p1) <= kEdgeWindow * s.reach) {
+        EXPECT_TRUE(pieces.count(k)) << "segment " << k;
+      }
+    }
+    // Where the edge slides put the node: on its edge (within the reach of the anchor), or
+    // released and back on the surface.
+    bool released = false;
+    for (const ReleasedFeatureNode& r : out->fit.released_nodes) released |= r.node == s.node;
+    if (!released) {
+      EXPECT_TRUE(on_edge(its[0], out->mesh.node(s.node)));
+      EXPECT_LE((out->mesh.node(s.node) - s.anchor).norm(), s.reach + tol);
+    }
+  }
+  EXPECT_GT(held_back, 0u) << "no slide came near enough to a corner for the test to mean anything";
+  std::printf("edge slides %zu, held back by a corner %zu, released %zu\n", out->fit.edge_slides.size(), held_back, out->fit.released_nodes.size());
+}
+
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
 // holding every rim node on the rims leaves hexes below the bar; letting go of only the rim nodes of those hexes (kReleaseWherePoor)
 // reaches it with few nodes let go, and leaves the rims covered better than letting every
