@@ -1004,6 +1004,40 @@ TEST(FitBoundaries, LocalPillowsAtReleasedNodesHoldTheRims) {
   ExpectTheIssuesBars(local->mesh, m, c);
 }
 
+// The local pillows two rings wide with the other settings (FitOptions::retries, the last four
+// before the free ones): case 74 of the 117 tilted cylinders left 2 rim nodes off after the 16
+// attempts before them (bench/results); the first of them, made alone, holds every rim node at
+// the bar, counted from the mesh.
+TEST(FitBoundaries, LocalPillowsTwoRingsWideHoldRimsTheNarrowerOnesLetGo) {
+  const Cylinder c = MakeCylinder({-6.92, 5.78, -19.26}, {19.06, -11.77, 35.16}, 8.85);
+  const Model m = CylinderInBubble(c);
+  const std::vector<FitAttempt> defaults = GenerateOptions().fit.retries;
+  // Where it is in the defaults: after the same settings one ring wide (made first: they
+  // cost less), before the free ones.
+  std::size_t wide = defaults.size(), narrow = defaults.size(), first_free = defaults.size();
+  for (std::size_t i = 0; i < defaults.size(); ++i) {
+    const FitAttempt& a = defaults[i];
+    if (a.feature_nodes == FeatureNodes::kFree && first_free == defaults.size()) first_free = i;
+    if (a.patch_pillows != PatchPillows::kAtReleasedEdgeNodes || a.untangle_below != 0.6 ||
+        a.unpinch != UnpinchBy::kSmallestGroup)
+      continue;
+    if (a.released_pillow_rings == 2 && wide == defaults.size()) wide = i;
+    if (a.released_pillow_rings == 1 && narrow == defaults.size()) narrow = i;
+  }
+  ASSERT_LT(wide, defaults.size());
+  EXPECT_GT(wide, narrow);
+  EXPECT_LT(wide, first_free);
+  GenerateOptions o;
+  o.fit = WithAttempt(o.fit, defaults[wide]);
+  const auto out = GenerateMesh(m, o, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_TRUE(out->fit.features_held);
+  EXPECT_EQ(out->fit.feature_nodes_released, 0u);
+  EXPECT_EQ(out->fit.feature_corners_cut, 0u);
+  for (const double t : {0.0, c.axis.norm()}) EXPECT_LE(LargestRimGap(out->mesh, c, t), 2 * 1.34) << "rim " << t;
+  ExpectTheIssuesBars(out->mesh, m, c);
+}
+
 // A tilted cylinder (case 10 of the README's 117, bench/results/2026-12-21-judged-by-cuts.txt)
 // whose patch-wide pillowed attempts all miss the bar, and whose attempts without them cut 62
 // staircase turns. One attempt with the local pillows around the released nodes only leaves
@@ -1027,6 +1061,34 @@ TEST(FitBoundaries, LocalPillowsAtCutTurnsPutTheRimsBackOnMeshEdges) {
     EXPECT_EQ(rim.pieces, 1u) << "rim " << t;
   }
   ExpectTheIssuesBars(with_turns->mesh, m, c);
+}
+
+// The last of the local-pillow retries (untangling 0.6, UnpinchBy::kNearestSurface, ring 1):
+// case 24 of the 117 tilted cylinders (radius 7.27), whose best attempt before the five last
+// local-pillow retries cut 45 staircase turns across quads (and let 2 rim nodes go), made
+// alone: no turn cut, each rim one piece broken only at the few nodes let go (counted from the
+// mesh), and the bars met, its volume within 0.5 % included (-0.51 % before).
+TEST(FitBoundaries, TheLastLocalPillowsFollowAThinCylindersRimsAlongMeshEdges) {
+  const Cylinder c = MakeCylinder({12.17, -12.5, -15.48}, {-21.73, 29.44, 26.88}, 7.27);
+  const Model m = CylinderInBubble(c);
+  const std::vector<FitAttempt> defaults = GenerateOptions().fit.retries;
+  std::size_t last_local = defaults.size();
+  for (std::size_t i = 0; i < defaults.size(); ++i)
+    if (defaults[i].patch_pillows == PatchPillows::kAtReleasedEdgeNodes) last_local = i;
+  ASSERT_LT(last_local, defaults.size());
+  ASSERT_EQ(defaults[last_local].unpinch, UnpinchBy::kNearestSurface);
+  GenerateOptions o;
+  o.fit = WithAttempt(o.fit, defaults[last_local]);
+  const auto out = GenerateMesh(m, o, {});
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_EQ(out->fit.feature_corners_cut, 0u);
+  EXPECT_LE(out->fit.feature_nodes_released, 6u);
+  for (const double t : {0.0, c.axis.norm()}) {
+    const RimAlongEdges rim = FollowRim(out->mesh, c, t);
+    EXPECT_GT(rim.nodes, 20u) << "rim " << t;
+    EXPECT_LE(rim.pieces, std::max<std::size_t>(1, out->fit.feature_nodes_released)) << "rim " << t;
+  }
+  ExpectTheIssuesBars(out->mesh, m, c);
 }
 
 // A cylinder's mesh meets the fit's bars, counted here from the mesh: no hex inverted, none
