@@ -10,7 +10,9 @@ namespace hexmesh {
 // The point of segment [a, b] closest to p (length units, any frame): a + t (b - a) with
 // t = (p - a).(b - a) / |b - a|^2 clamped to [0, 1]. At either clamp the end point itself is
 // returned, bit for bit, so a polyline's closest point at a vertex is that vertex whichever
-// of its two segments gives it. A segment of no length (or not finite) gives a.
+// of its two segments gives it. A segment of no length, or whose squared length is NaN, gives
+// a (callers that want such a segment ignored skip it themselves); with an infinite end point
+// or a NaN p the answer is not finite.
 inline Eigen::Vector3d ClosestOnSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const Eigen::Vector3d d = b - a;
   const double dd = d.squaredNorm();

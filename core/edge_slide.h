@@ -39,7 +39,9 @@ struct EdgeSlide {
 };
 
 // The point of the slide's segments closest to p, and the unit tangent of that segment (its
-// sign is the segment's). False when the slide has no segment.
+// sign is the segment's). False when the slide has no segment. Where the closest point is a
+// vertex two segments share, both give it exactly (ClosestOnSegment), and the tangent is the
+// first stored segment's.
 inline bool ClosestOnEdge(const EdgeSlide& e, const Eigen::Vector3d& p, Eigen::Vector3d* on, Eigen::Vector3d* tangent) {
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k + 1 < e.segments.size(); k += 2) {

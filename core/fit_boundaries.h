@@ -216,14 +216,16 @@ struct FitOptions {
   // quads at the edge nodes still let go and at the cut turns (kAtReleasedEdgeNodes,
   // local_pillows_at: where the patch-wide pillow's thin hexes tangle at a rim but a turn of
   // the staircase needs its ring quad; rings 1, 2 and 0, then the other settings at ring 1,
-  // then at ring 2, then untangling 0.6 with the other unpinching rule at ring 1; made only
-  // when the best attempt before them leaves edge nodes off or turns cut, or misses the bar,
-  // AttemptJudge::Makes; the last five come after the sixteen before them, so they are made
-  // only where those left places off: on the 117 tilted cylinders the four at ring 2 put back
-  // every rim node of 3 of the 7 such cases, and the fifth follows case 24's rims with 6 nodes
-  // off instead of 2 off and 45 turns cut, bench/results/2026-12-22-rings-2.txt; as single
-  // attempts on those 7, the other settings at ring 0, the first at ring 3 and eight other
-  // pairs of settings at rings 1 and 2 held none better), the last ones let every edge node
+  // then at ring 2, then untangling 0.6 with the other unpinching rule and untangling 0.45,
+  // both at ring 1; made only when the best attempt before them leaves edge nodes off or turns
+  // cut, or misses the bar, AttemptJudge::Makes; the last six come after the sixteen before
+  // them, so they are made only where those left places off or missed the bar: on the 117
+  // tilted cylinders the four at ring 2 put back every rim node of 3 of the 7 such cases, the
+  // fifth follows case 24's rims with 6 nodes off instead of 2 off and 45 turns cut, and the
+  // sixth leaves case 67 one rim node off instead of 7, bench/results/2026-12-22-rings-2.txt;
+  // as single attempts, the other settings at ring 0 and the first at ring 3 held none of the
+  // 7 better, nor nine other pairs of settings and six other thresholds at rings 1 and 2 the
+  // four still off but 67), the last ones let every edge node
   // leave its edge, without pillows (validity before crisp edges). Thresholds in (0, 1];
   // empty: one attempt.
   static constexpr PatchPillows kPillows = PatchPillows::kEachPatch, kNoPillows = PatchPillows::kNone,
@@ -251,6 +253,7 @@ struct FitOptions {
       {0.5, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 2},
       {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kPatchesAtNode, FeatureNodes::kReleaseWherePoor, kLocal, 2},
       {0.6, UnpinchBy::kNearestSurface, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 1},
+      {0.45, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kReleaseWherePoor, kLocal, 1},
       {0.5, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
       {0.6, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},
       {0.35, UnpinchBy::kSmallestGroup, PaddingNormals::kSnappedPatches, FeatureNodes::kFree, kNoPillows},

@@ -206,6 +206,7 @@ std::optional<Eigen::Vector3d> Fitter::NearestOnFeature(int solid, int pa, int p
   std::optional<Eigen::Vector3d> q;
   for (const auto& e : f.sharp) {
     if (!e.Between(pa, pb)) continue;
+    if (!((s.vertex(e.b) - s.vertex(e.a)).squaredNorm() > 0)) continue;  // no edge (as before: it gave NaN)
     const Eigen::Vector3d x = ClosestOnSegment(p, s.vertex(e.a), s.vertex(e.b));
     if ((x - p).squaredNorm() < best) best = (x - p).squaredNorm(), q = x;
   }

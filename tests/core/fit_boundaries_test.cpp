@@ -2,6 +2,7 @@
 // core: every material volume against the exact one, every interface node against the true
 // surface (closed-form distances), conformity, positive Jacobians, tagged boundary quads.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "core/edge_slide.h"
 #include "core/hex_numbering.h"
 #include "core/pipeline.h"
 #include "core/quality.h"
@@ -1004,11 +1006,12 @@ TEST(FitBoundaries, LocalPillowsAtReleasedNodesHoldTheRims) {
   ExpectTheIssuesBars(local->mesh, m, c);
 }
 
-// The local pillows two rings wide with the other settings (FitOptions::retries, the last four
-// before the free ones): case 74 of the 117 tilted cylinders left 2 rim nodes off after the 16
-// attempts before them (bench/results); the first of them, made alone, holds every rim node at
-// the bar, counted from the mesh.
-TEST(FitBoundaries, LocalPillowsTwoRingsWideHoldRimsTheNarrowerOnesLetGo) {
+// The local pillows two rings wide with the other settings (FitOptions::retries, four of the
+// six last local-pillow retries): case 74 of the 117 tilted cylinders kept 2 rim nodes off
+// after the 17 attempts before them (bench/results/2026-12-22-rings-2.txt); the first of them
+// (untangling 0.6), made alone, holds every rim node at the bar, counted from the mesh, where
+// the same settings one ring wide, alone, do not.
+TEST(FitBoundaries, LocalPillowsTwoRingsWideHoldRimsWhereOneRingDoesNot) {
   const Cylinder c = MakeCylinder({-6.92, 5.78, -19.26}, {19.06, -11.77, 35.16}, 8.85);
   const Model m = CylinderInBubble(c);
   const std::vector<FitAttempt> defaults = GenerateOptions().fit.retries;
@@ -1036,6 +1039,15 @@ TEST(FitBoundaries, LocalPillowsTwoRingsWideHoldRimsTheNarrowerOnesLetGo) {
   EXPECT_EQ(out->fit.feature_corners_cut, 0u);
   for (const double t : {0.0, c.axis.norm()}) EXPECT_LE(LargestRimGap(out->mesh, c, t), 2 * 1.34) << "rim " << t;
   ExpectTheIssuesBars(out->mesh, m, c);
+  // One ring wide: inverted, below the bar, or with places off the rims.
+  GenerateOptions one_ring;
+  one_ring.fit = WithAttempt(one_ring.fit, defaults[narrow]);
+  const auto narrower = GenerateMesh(m, one_ring, {});
+  ASSERT_TRUE(narrower.ok()) << narrower.error().message;
+  double worst = 1.0;
+  const bool holds = Inverted(narrower->mesh, &worst) == 0 && worst >= 0.3 &&
+                     narrower->fit.feature_nodes_released + narrower->fit.feature_corners_cut == 0;
+  EXPECT_FALSE(holds);
 }
 
 // A tilted cylinder (case 10 of the README's 117, bench/results/2026-12-21-judged-by-cuts.txt)
@@ -1063,31 +1075,39 @@ TEST(FitBoundaries, LocalPillowsAtCutTurnsPutTheRimsBackOnMeshEdges) {
   ExpectTheIssuesBars(with_turns->mesh, m, c);
 }
 
-// The last of the local-pillow retries (untangling 0.6, UnpinchBy::kNearestSurface, ring 1):
-// case 24 of the 117 tilted cylinders (radius 7.27), whose best attempt before the five last
-// local-pillow retries cut 45 staircase turns across quads (and let 2 rim nodes go), made
+// The local-pillow retry with untangling 0.6 and UnpinchBy::kNearestSurface at ring 1 (the
+// fifth of the six last): case 24 of the 117 tilted cylinders (radius 7.27), whose best
+// attempt before those six cut 45 staircase turns across quads (and let 2 rim nodes go), made
 // alone: no turn cut, each rim one piece broken only at the few nodes let go (counted from the
 // mesh), and the bars met, its volume within 0.5 % included (-0.51 % before).
-TEST(FitBoundaries, TheLastLocalPillowsFollowAThinCylindersRimsAlongMeshEdges) {
+TEST(FitBoundaries, LocalPillowsWithTheOtherUnpinchingFollowAThinCylindersRimsAlongMeshEdges) {
   const Cylinder c = MakeCylinder({12.17, -12.5, -15.48}, {-21.73, 29.44, 26.88}, 7.27);
   const Model m = CylinderInBubble(c);
   const std::vector<FitAttempt> defaults = GenerateOptions().fit.retries;
-  std::size_t last_local = defaults.size();
+  std::size_t last_local = defaults.size();  // the retry: untangling 0.6, nearest surface, ring 1
   for (std::size_t i = 0; i < defaults.size(); ++i)
-    if (defaults[i].patch_pillows == PatchPillows::kAtReleasedEdgeNodes) last_local = i;
+    if (defaults[i].patch_pillows == PatchPillows::kAtReleasedEdgeNodes && defaults[i].untangle_below == 0.6 &&
+        defaults[i].unpinch == UnpinchBy::kNearestSurface && defaults[i].released_pillow_rings == 1)
+      last_local = i;
   ASSERT_LT(last_local, defaults.size());
-  ASSERT_EQ(defaults[last_local].unpinch, UnpinchBy::kNearestSurface);
   GenerateOptions o;
   o.fit = WithAttempt(o.fit, defaults[last_local]);
   const auto out = GenerateMesh(m, o, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_EQ(out->fit.feature_corners_cut, 0u);
   EXPECT_LE(out->fit.feature_nodes_released, 6u);
+  // Counted from the mesh: the two rims break at 6 places at most in all (a rim held all
+  // round is one piece; each gap, a node let go or a turn cut, leaves the two rim nodes beside
+  // it with one rim edge each). The 45 cut turns of the attempt kept before broke them at 45.
+  std::size_t pieces = 0, broken = 0;
   for (const double t : {0.0, c.axis.norm()}) {
     const RimAlongEdges rim = FollowRim(out->mesh, c, t);
     EXPECT_GT(rim.nodes, 20u) << "rim " << t;
-    EXPECT_LE(rim.pieces, std::max<std::size_t>(1, out->fit.feature_nodes_released)) << "rim " << t;
+    pieces += rim.pieces;
+    broken += rim.broken;
   }
+  EXPECT_LE(pieces, 2u + 6u);
+  EXPECT_LE(broken, 2u * 6u);
   ExpectTheIssuesBars(out->mesh, m, c);
 }
 
@@ -1245,9 +1265,11 @@ SurfaceSolid GridCubeSurface(const GridCube& cube, int n) {
 
 // The edge slides on a body with corners (a tilted cube, FitFigures::edge_slides): each slide
 // carries only its own edge (the segments of the one cube edge its anchor lies on, every one
-// of them within the window, none of the two other edges at either corner), and reaches at
-// most half way to the nearer corner of that edge, so a node cannot slide round a corner or
-// onto it; nodes that near a corner get no slide.
+// of them within the window, joined across the edge's inner vertices; the other edges at its
+// corners border other faces, so the patch pair already keeps them out), and reaches at most
+// half way to the nearer corner of that edge, so a node cannot slide round a corner or onto
+// it; nodes that near a corner get no slide. Where the slides leave the nodes: those on their
+// edge within their reach of the anchor.
 TEST(FitBoundaries, EdgeSlidesOnABodyWithCornersStopShortOfTheCorners) {
   const int n = 4;
   const GridCube cube{{0.31, -0.22, 0.13}, Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(),
@@ -1298,8 +1320,8 @@ TEST(FitBoundaries, EdgeSlidesOnABodyWithCornersStopShortOfTheCorners) {
         EXPECT_TRUE(pieces.count(k)) << "segment " << k;
       }
     }
-    // Where the edge slides put the node: on its edge (within the reach of the anchor), or
-    // released and back on the surface.
+    // Where the edge slides put the node: on its edge within the reach of the anchor (a node
+    // still released is not checked here).
     bool released = false;
     for (const ReleasedFeatureNode& r : out->fit.released_nodes) released |= r.node == s.node;
     if (!released) {
@@ -1308,7 +1330,6 @@ TEST(FitBoundaries, EdgeSlidesOnABodyWithCornersStopShortOfTheCorners) {
     }
   }
   EXPECT_GT(held_back, 0u) << "no slide came near enough to a corner for the test to mean anything";
-  std::printf("edge slides %zu, held back by a corner %zu, released %zu\n", out->fit.edge_slides.size(), held_back, out->fit.released_nodes.size());
 }
 
 // The README's tilted cylinder without the pillows (PatchPillows::kNone), one attempt each:
