@@ -1084,14 +1084,14 @@ TEST(FitBoundaries, LocalPillowsWithTheOtherUnpinchingFollowAThinCylindersRimsAl
   const Cylinder c = MakeCylinder({12.17, -12.5, -15.48}, {-21.73, 29.44, 26.88}, 7.27);
   const Model m = CylinderInBubble(c);
   const std::vector<FitAttempt> defaults = GenerateOptions().fit.retries;
-  std::size_t last_local = defaults.size();  // the retry: untangling 0.6, nearest surface, ring 1
+  std::size_t retry = defaults.size();  // untangling 0.6, nearest surface, ring 1
   for (std::size_t i = 0; i < defaults.size(); ++i)
     if (defaults[i].patch_pillows == PatchPillows::kAtReleasedEdgeNodes && defaults[i].untangle_below == 0.6 &&
         defaults[i].unpinch == UnpinchBy::kNearestSurface && defaults[i].released_pillow_rings == 1)
-      last_local = i;
-  ASSERT_LT(last_local, defaults.size());
+      retry = i;
+  ASSERT_LT(retry, defaults.size());
   GenerateOptions o;
-  o.fit = WithAttempt(o.fit, defaults[last_local]);
+  o.fit = WithAttempt(o.fit, defaults[retry]);
   const auto out = GenerateMesh(m, o, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_EQ(out->fit.feature_corners_cut, 0u);
@@ -1220,10 +1220,9 @@ struct GridCube {
   Eigen::Vector3d centre;
   Eigen::Matrix3d rotation;  // its columns: the cube's edge directions
   double side;
-  Eigen::Vector3d Corner(int k) const {
-    const Eigen::Vector3d u((k & 1) ? 0.5 : -0.5, (k & 2) ? 0.5 : -0.5, (k & 4) ? 0.5 : -0.5);
-    return centre + rotation * (side * u);
-  }
+  // The point at u in the cube's own frame (each coordinate in [-0.5, 0.5]).
+  Eigen::Vector3d At(const Eigen::Vector3d& u) const { return centre + rotation * (side * u); }
+  Eigen::Vector3d Corner(int k) const { return At({(k & 1) ? 0.5 : -0.5, (k & 2) ? 0.5 : -0.5, (k & 4) ? 0.5 : -0.5}); }
 };
 
 SurfaceSolid GridCubeSurface(const GridCube& cube, int n) {
@@ -1234,8 +1233,7 @@ SurfaceSolid GridCubeSurface(const GridCube& cube, int n) {
   auto vertex = [&](int i, int j, int k) {
     const auto [it, fresh] = index.try_emplace({i, j, k}, static_cast<std::uint32_t>(s.vertex_count()));
     if (fresh) {
-      const Eigen::Vector3d u(double(i) / n - 0.5, double(j) / n - 0.5, double(k) / n - 0.5);
-      const Eigen::Vector3d p = cube.centre + cube.rotation * (cube.side * u);
+      const Eigen::Vector3d p = cube.At({double(i) / n - 0.5, double(j) / n - 0.5, double(k) / n - 0.5});
       s.add_vertex(p.x(), p.y(), p.z());
     }
     return it->second;
