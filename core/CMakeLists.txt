@@ -14,6 +14,7 @@ add_library(hexmesh_core
   fit_untangle.cpp
   generate_mesh.cpp
   improve_quality.cpp
+  node_worst_jacobian.cpp
   plan_refinement.cpp
   quality.cpp
   recognize_shapes.cpp

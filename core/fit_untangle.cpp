@@ -3,6 +3,7 @@
 // return onto their edges.
 #include "core/closest_on_segment.h"
 #include "core/fitter.h"
+#include "core/node_worst_jacobian.h"
 #include "core/untangle_energy.h"
 
 namespace hexmesh::fit_detail {
@@ -78,6 +79,8 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
   // Jacobian below kUntangleBelow (0 for a hex whose corners all reach it), kept between the
   // evaluations of one node's move (NodeEnergy; to the bit what a full evaluation gives).
   NodeEnergy energy_at(mesh_.xyz, mesh_.hexes, kUntangleBelow);
+  // And their worst scaled Jacobian, kept the same way (to the bit WorstAt's).
+  NodeWorstJacobian worst_at(mesh_.xyz, mesh_.hexes);
   enum class Freedom { kFixed, kFree, kOnSurface };
   std::unordered_map<std::uint32_t, Freedom> freedom;
   auto classify = [&](std::uint32_t v) {
@@ -115,7 +118,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
         const double e0 = energy_at.Start(v, inc.begin(v), inc.end(v));
         if (e0 == 0.0) continue;  // every corner of its hexes reaches kUntangleBelow
         energy += e0;
-        const double worst0 = WorstAt(inc, v);
+        const double worst0 = worst_at.Start(v, inc.begin(v), inc.end(v));
         const Eigen::Vector3d start = Pos(mesh_.xyz, v);
         const double size = std::max(LocalSize(v), 1e-300);
         const SolidIndex* surface = fr->second == Freedom::kOnSurface ? SolidOf(projected_.at(v))->index.get() : nullptr;
@@ -153,7 +156,7 @@ void Fitter::UntangleRounds(const std::vector<int>& sliding) {
           for (int k = 0; k < 10; ++k, t *= 0.5) {
             const Eigen::Vector3d q = place(start - t * g);
             const double e1 = energy_at.Moved();
-            if (e1 < e0 - 1e-12 && WorstAt(inc, v) >= worst0) {
+            if (e1 < e0 - 1e-12 && worst_at.Moved() >= worst0) {
               best_p = q;
               drop += e0 - e1;
               break;

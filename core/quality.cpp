@@ -12,6 +12,7 @@
 
 #include "core/hex_numbering.h"
 #include "core/parallel.h"
+#include "core/scaled_jacobian_parts.h"
 
 namespace hexmesh {
 namespace {
@@ -22,58 +23,16 @@ std::array<Eigen::Vector3d, 8> Corners(const HexMesh& mesh, std::size_t h) {
   return p;
 }
 
-// The hex edge (kEdgeCorners) from corner c to its frame neighbour kCornerFrame[c][k], and
-// whether it runs from c (else it is seen from its other end).
-struct FrameEdge {
-  int edge = 0;
-  bool from_corner = true;
-};
-constexpr std::array<std::array<FrameEdge, 3>, 8> MakeFrameEdges() {
-  std::array<std::array<FrameEdge, 3>, 8> t{};
-  for (int c = 0; c < 8; ++c)
-    for (int k = 0; k < 3; ++k)
-      for (int i = 0; i < hex::kEdges; ++i) {
-        const auto& e = hex::kEdgeCorners[i];
-        if (e[0] == c && e[1] == hex::kCornerFrame[c][k]) t[c][k] = {i, true};
-        if (e[1] == c && e[0] == hex::kCornerFrame[c][k]) t[c][k] = {i, false};
-      }
-  return t;
-}
-constexpr std::array<std::array<FrameEdge, 3>, 8> kFrameEdges = MakeFrameEdges();
-
 }  // namespace
 
 double ScaledJacobian(const std::array<Eigen::Vector3d, 8>& p) {
-  // The 12 edges' unit vectors once: each corner's three frame edges are hex edges, and an
-  // edge seen from its other end is the negation (a - b is -(b - a), its length the same, its
-  // quotient the negated one), so this is the per-corner computation at half the square roots
-  // and divisions. The one exception is the sign of a zero (x - x is +0 both ways): a zero
-  // component seen from the other end is computed as the per-corner formula does, so the
-  // result is the same to the bit, the sign of an exact 0 included.
+  // The 12 edges' unit vectors once, then each corner from them (scaled_jacobian_parts.h).
   Eigen::Vector3d unit[hex::kEdges];
   double length[hex::kEdges];
-  for (int i = 0; i < hex::kEdges; ++i) {
-    unit[i] = p[hex::kEdgeCorners[i][1]] - p[hex::kEdgeCorners[i][0]];
-    length[i] = unit[i].norm();
-    if (length[i] == 0) return 0.0;  // a collapsed edge: degenerate element
-    unit[i] /= length[i];
-  }
+  for (int i = 0; i < hex::kEdges; ++i)
+    if (!sj_parts::EdgeUnit(p, i, &unit[i], &length[i])) return 0.0;  // a collapsed edge: degenerate element
   double worst = 1.0;
-  for (int c = 0; c < 8; ++c) {
-    Eigen::Vector3d e[3];
-    for (int k = 0; k < 3; ++k) {
-      const FrameEdge& f = kFrameEdges[c][k];
-      if (f.from_corner) {
-        e[k] = unit[f.edge];
-        continue;
-      }
-      e[k] = -unit[f.edge];
-      for (int a = 0; a < 3; ++a)
-        if (unit[f.edge][a] == 0)
-          e[k][a] = (p[hex::kEdgeCorners[f.edge][0]][a] - p[c][a]) / length[f.edge];
-    }
-    worst = std::min(worst, e[0].dot(e[1].cross(e[2])));
-  }
+  for (int c = 0; c < 8; ++c) worst = std::min(worst, sj_parts::CornerJacobian(p, unit, length, c));
   return worst;
 }
 

@@ -19,7 +19,9 @@ double UntangleCornerTerm(const std::vector<double>& xyz, const std::uint32_t* h
 // The energy of the hexes at a node: the sum over them, in the order given, of every corner's
 // UntangleCornerTerm. A move of the node changes only the terms of the corner at it and of its
 // three edge neighbours, and of their edges only the three at the node: the other terms and
-// edges are kept from Start, so an evaluation after a move costs about a quarter of a full one.
+// edges are kept from Start, so an evaluation after a move costs about a quarter of a full one;
+// and a hex whose changing terms are 0 with a margin that the move cannot use up (Hex::margin)
+// keeps them at 0 without evaluating them (the gradient's small steps skip about 40 %).
 // The sums are those of evaluating every corner anew, to the bit (the same operations on the
 // same operands, summed in the same order; a 0 term changes no bit), so the untangling's
 // result does not depend on this saving.
@@ -39,6 +41,15 @@ class NodeEnergy {
   struct Hex {
     const std::uint32_t* hv = nullptr;
     int corner = -1;  // v's corner; -1 when v is at several (every corner at it recomputed)
+    // At Start, the least of (normalized corner Jacobian - below) over the four corners v
+    // changes (v's and its edge neighbours'), and the least divisor of their edges (D). A move
+    // of v by r changes each of their edges' normalized vectors by at most 2r / (D - r) (the
+    // edge by at most r, its divisor, a max of the length and a tenth of the mean, too), so
+    // each Jacobian by at most 6r / (D - r) (multilinear in vectors of length <= 1). While
+    // that stays below the margin (with kSlack for rounding), those terms stay exactly 0 and
+    // are not evaluated. -1 when v is at several corners or a term is not 0.
+    double margin = -1.0;
+    double divisor = 0.0;
     double terms[8] = {};
     // The edges of v's edge neighbour kCornerFrame[corner][k], slot j of its frame (the slot
     // that reaches v unused): the vector, its length and the vector divided by the length.
@@ -50,6 +61,9 @@ class NodeEnergy {
   const std::vector<std::uint32_t>& hexes_;
   double below_;
   std::uint32_t v_ = 0;
+  Eigen::Vector3d start_ = Eigen::Vector3d::Zero();  // v's position at Start
+  // Far above the rounding of a Jacobian of vectors of length <= 1 (about 1e-15).
+  static constexpr double kSlack = 1e-9;
   std::vector<Hex> at_;
 };
 

@@ -9,6 +9,7 @@ add_executable(hexmesh_core_tests
   in_order_attempts_test.cpp
   improve_quality_test.cpp
   mesh_checks.cpp
+  node_worst_jacobian_test.cpp
   pipeline_test.cpp
   plan_refinement_test.cpp
   quality_test.cpp

@@ -1,36 +1,22 @@
 // The untangling energy kept between one node's evaluations (NodeEnergy) against the full sum
-// of every corner term, to the bit, and its value on ideal cubes.
+// of every corner term, to the bit (also where it skips terms a small move cannot change), and
+// its value on ideal cubes.
 #include "core/untangle_energy.h"
 
+#include <algorithm>
 #include <random>
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
+
+#include "core/hex_numbering.h"
+#include "unit_cube_block.h"
 
 namespace hexmesh {
 namespace {
 
-// A 2 x 2 x 2 block of unit cubes (27 nodes, 8 hexes in canonical numbering); node 13 is the
-// middle one, at (1, 1, 1), a corner of every hex.
-struct Block {
-  std::vector<double> xyz;
-  std::vector<std::uint32_t> hexes;
-  std::vector<std::uint32_t> at_middle;  // the hexes at node 13
-
-  Block() {
-    for (int z = 0; z < 3; ++z)
-      for (int y = 0; y < 3; ++y)
-        for (int x = 0; x < 3; ++x) xyz.insert(xyz.end(), {double(x), double(y), double(z)});
-    auto id = [](int x, int y, int z) { return static_cast<std::uint32_t>(x + 3 * y + 9 * z); };
-    for (int z = 0; z < 2; ++z)
-      for (int y = 0; y < 2; ++y)
-        for (int x = 0; x < 2; ++x) {
-          at_middle.push_back(static_cast<std::uint32_t>(hexes.size() / 8));
-          hexes.insert(hexes.end(), {id(x, y, z), id(x + 1, y, z), id(x + 1, y + 1, z), id(x, y + 1, z),
-                                     id(x, y, z + 1), id(x + 1, y, z + 1), id(x + 1, y + 1, z + 1), id(x, y + 1, z + 1)});
-        }
-  }
-  std::uint32_t middle() const { return 13; }
-};
+using Block = testing::UnitCubeBlock;
 
 // The energy as the definition says: every corner term of every hex, in order.
 double FullSum(const Block& b, double below) {
@@ -99,6 +85,57 @@ TEST(NodeEnergy, ANodeAtTwoCornersOfAHexIsEvaluatedInFull) {
   for (int trial = 0; trial < 50; ++trial) {
     for (int a = 0; a < 3; ++a) b.xyz[3 * b.middle() + a] += jitter(rng);
     EXPECT_EQ(e.Moved(), full()) << "trial " << trial;
+  }
+}
+
+// The normalized corner Jacobian of the terms (no short-edge clamp: the block's edges are
+// within 0.4 and 1.6 of each other, far from a tenth of their mean).
+double CornerJacobian(const Block& b, const std::uint32_t* hv, int c) {
+  auto at = [&](int k) { return Eigen::Vector3d(b.xyz[3 * hv[k]], b.xyz[3 * hv[k] + 1], b.xyz[3 * hv[k] + 2]); };
+  Eigen::Vector3d e[3];
+  for (int k = 0; k < 3; ++k) e[k] = (at(hex::kCornerFrame[c][k]) - at(c)).normalized();
+  return e[0].dot(e[1].cross(e[2]));
+}
+
+TEST(NodeEnergy, TermsAtZeroAreSkippedOnlyWhileTheMoveCannotLiftThem) {
+  // The bar just under the least Jacobian the middle node changes: every term it changes is 0
+  // at Start, the tightest 1e-7 from becoming positive (the other corners' terms stay as they
+  // are). Moves far too small to reach it may keep those terms at 0 unevaluated; larger ones
+  // must not (a bound 1000 times too loose fails here).
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.3, 0.3), dir(-1.0, 1.0);
+  Block b;
+  for (double& x : b.xyz) x += jitter(rng);
+  const std::uint32_t m = b.middle();
+  double least = 1.0;
+  for (std::uint32_t h : b.at_middle)
+    for (int c = 0; c < 8; ++c) {
+      const std::uint32_t* hv = &b.hexes[8 * h];
+      bool changes = hv[c] == m;
+      for (int k = 0; k < 3; ++k) changes = changes || hv[hex::kCornerFrame[c][k]] == m;
+      if (changes) least = std::min(least, CornerJacobian(b, hv, c));
+    }
+  ASSERT_GT(least, 0.2);
+  const double below = least - 1e-7;
+  NodeEnergy e(b.xyz, b.hexes, below);
+  const double start = e.Start(m, b.at_middle.data(), b.at_middle.data() + b.at_middle.size());
+  ASSERT_EQ(start, FullSum(b, below));
+  const Eigen::Vector3d home(b.xyz[3 * m], b.xyz[3 * m + 1], b.xyz[3 * m + 2]);
+  struct Row {
+    double reach;
+    bool some_lifted;  // whether some of the 40 directions lift a term above 0
+  };
+  for (const Row& row : {Row{1e-10, false}, Row{1e-9, false}, Row{1e-6, true}, Row{1e-4, true}, Row{1e-2, true}}) {
+    int lifted = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+      Eigen::Vector3d d(dir(rng), dir(rng), dir(rng));
+      d *= row.reach / d.norm();
+      for (int a = 0; a < 3; ++a) b.xyz[3 * m + a] = home[a] + d[a];
+      const double moved = e.Moved();
+      EXPECT_EQ(moved, FullSum(b, below)) << "reach " << row.reach << " trial " << trial;
+      lifted += moved != start;
+    }
+    EXPECT_EQ(lifted > 0, row.some_lifted) << "reach " << row.reach;
   }
 }
 
