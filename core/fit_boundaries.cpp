@@ -399,6 +399,9 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
   std::uint64_t attempts = 1;
   double seconds = best->seconds;
   for (std::size_t i = 0; i < options.retries.size(); ++i) {
+    // Done before Makes, as GenerateMesh's loop asks it: after retries skipped (local pillows
+    // not wanted) the next may be a free one, which an attempt at the bar does not need.
+    if (judge.Done(score(*best), i)) break;
     if (!judge.Makes(score(*best), i)) continue;
     HexMesh trial = *input;
     Result<FitFigures> r = Fitter(trial, model, solids, WithAttempt(options, options.retries[i]), ctx).Run();
@@ -409,7 +412,6 @@ Result<FitFigures> FitBoundaries(HexMesh& mesh, const Model& model, const Prepar
       best = std::move(r);
       mesh = std::move(trial);
     }
-    if (judge.Done(score(*best), i + 1)) break;
   }
   best->attempts = attempts;
   best->seconds = seconds;

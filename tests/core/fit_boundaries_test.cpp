@@ -693,6 +693,41 @@ TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
   EXPECT_LE(FarthestInterfaceNode(best->mesh, c), 0.01);
 }
 
+// The fit's own retries (FitAttemptChoice::kByFittedMesh) stop where GenerateMesh's do: case 5
+// of the 117 (small, without the patch-wide pillows) meets the bar at its first attempt with
+// every rim node held but turns cut; with LocalPillowsAt::kReleasedEdgeNodes the local-pillow
+// retry is not made (it would leave the cuts), and the retry after it lets every edge node
+// go, which cannot hold more: both loops stop after the one attempt. (Before, the fit's own
+// loop asked whether it was done only after an attempt it made, and made the free one too.)
+TEST(FitBoundaries, TheFitsOwnRetriesStopAfterSkippedOnesAsTheJudgesLoopDoes) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
+  m.bodies.push_back({"iron", 2, MakeCylinder({-6, -6, -9}, {6, 6, 12}, 5)});
+  GenerateOptions o;
+  o.fit.patch_pillows = PatchPillows::kNone;
+  o.fit.local_pillows_at = LocalPillowsAt::kReleasedEdgeNodes;
+  FitAttempt local;
+  local.feature_nodes = FeatureNodes::kReleaseWherePoor;
+  local.patch_pillows = PatchPillows::kAtReleasedEdgeNodes;
+  FitAttempt free_nodes;
+  free_nodes.feature_nodes = FeatureNodes::kFree;
+  free_nodes.patch_pillows = PatchPillows::kNone;
+  o.fit.retries = {local, free_nodes};
+  for (const FitAttemptChoice choice : {FitAttemptChoice::kByFittedMesh, FitAttemptChoice::kByImprovedMesh}) {
+    o.fit_attempt_choice = choice;
+    const auto r = GenerateMesh(m, o, {});
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    const bool by_fit = choice == FitAttemptChoice::kByFittedMesh;
+    // The premise: at the bar, nothing let go, turns cut (so not done before the local retry).
+    EXPECT_GE(by_fit ? r->fit.min_sj_after_fit : r->improve.min_sj_after, 0.3) << "by fit " << by_fit;
+    EXPECT_EQ(r->fit.feature_nodes_released, 0u) << "by fit " << by_fit;
+    EXPECT_GT(r->fit.feature_corners_cut, 0u) << "by fit " << by_fit;
+    EXPECT_EQ(r->fit.attempts, 1u) << "by fit " << by_fit;
+    double worst = 1.0;
+    EXPECT_EQ(Inverted(r->mesh, &worst), 0u) << "by fit " << by_fit << ", worst " << worst;
+  }
+}
+
 // The largest arc of the rim circle at axial position t_rim (0 or the length) between two
 // interface nodes on it (within `tolerance`) that follow each other around it; infinity
 // with fewer than two.
