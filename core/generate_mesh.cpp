@@ -102,6 +102,26 @@ class HookThread {
   Status status_;
 };
 
+// GenerateMesh once more on `drm` with one more base cell in every interval of at least
+// kLatticeRetryMinDivisions, without a lattice retry of its own or the hook (the caller runs
+// it on the mesh it keeps). kInvalidArgument when no interval is that long.
+Result<MeshResult> MeshOnAFinerLattice(const Model& model, const DividedModel& drm, const GenerateOptions& options,
+                                       const RunContext& ctx) {
+  DividedModel finer = drm;
+  bool any = false;
+  for (AxisPlanes& axis : finer.axes)
+    for (int& n : axis.divisions)
+      if (n >= kLatticeRetryMinDivisions) ++n, any = true;
+  if (!any) return InvalidArgument("no DRM interval has " + std::to_string(kLatticeRetryMinDivisions) + " base cells");
+  GenerateOptions again = options;
+  again.lattice_retry = LatticeRetry::kOff;
+  again.on_mesh_built = nullptr;
+  again.on_planned = nullptr;
+  again.drm_edits = std::move(finer);
+  ctx.note(LogLevel::kInfo, "fit: places left off the sharp edges: meshing once more on a finer lattice");
+  return GenerateMesh(model, again, ctx);
+}
+
 }  // namespace
 
 Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& options, const RunContext& ctx) {
@@ -377,6 +397,40 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     kept.fit.attempts = attempts;
     kept.fit.seconds = fit_seconds;
   }
+  if (options.lattice_retry == LatticeRetry::kWherePlacesOff && options.fit.untangling == Untangling::kPoorHexes &&
+      UsesGeneralMethod(recognition.solids) && (kept.fit.feature_nodes_released > 0 || kept.fit.feature_corners_cut > 0)) {
+    if (!judge_improved) {  // the judge's count (kept.inverted is counted only where it judged)
+      const std::vector<double> sj = ScaledJacobians(mesh.value());
+      kept.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
+    }
+    auto second = MeshOnAFinerLattice(model, recognition.drm, options, ctx);
+    if (!second && second.error().code == ErrorCode::kCancelled) return second.error();
+    const AttemptJudge judge(options.fit, options.improve.target_min_sj);
+    const AttemptScore first_score = ScoreOf(kept.fit, kept.inverted, kept.improve.min_sj_after);
+    if (second && judge.Better(ScoreOf(second->fit, second->quality.scaled_jacobian.below_0, second->improve.min_sj_after),
+                               first_score)) {
+      HookThread hook(options.on_mesh_built, second->mesh);
+      if (Status s = hook.Join(); !s) return s.error();
+      second->quality.warnings.insert(
+          second->quality.warnings.begin(),
+          "meshed on a finer lattice (one more base cell in every DRM interval of at least " +
+              std::to_string(kLatticeRetryMinDivisions) + "): on the first, the kept attempt (of " +
+              std::to_string(kept.fit.attempts) + ") left " + std::to_string(first_score.released) +
+              " nodes off the curved bodies' sharp edges and " + std::to_string(first_score.cut) +
+              " turns cut (min " + Fixed(kept.improve.min_sj_after) + ")");
+      second->fit.attempts += kept.fit.attempts;
+      second->fit.seconds += kept.fit.seconds;
+      for (const auto& [stage, t] : seconds) {  // both runs' stages
+        auto& into = second->quality.stage_seconds;
+        auto at = std::find_if(into.begin(), into.end(), [&](const auto& e) { return e.first == stage; });
+        if (at != into.end()) at->second += t;
+        else into.emplace_back(stage, t);
+      }
+      return second;
+    }
+    ctx.note(LogLevel::kInfo, second ? "fit: the finer lattice did not do better; the first kept"
+                                     : "fit: the finer lattice failed (" + second.error().message + "); the first kept");
+  }
   const ImproveFigures& improved = kept.improve;
   ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved.min_sj_before) + " -> " +
                                 Fixed(improved.min_sj_after) + ", hexes below " + Fixed(options.improve.target_min_sj) +
@@ -428,7 +482,8 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
                ? std::to_string(out.fit.feature_nodes_released) + " of the " + std::to_string(out.fit.feature_nodes) +
                      " nodes on them (those of the poorest hexes)"
                : std::string("them")) +
-          " slide onto the faces beside the edges");
+          " slide onto the faces beside the edges; another lattice usually holds them all: the body moved by a "
+          "fraction of a cell, or a slightly different density.baseSize (see the README's boundary fitting)");
     if (out.quality.scaled_jacobian.below_0 > 0)
       out.quality.warnings.push_back(std::to_string(out.quality.scaled_jacobian.below_0) +
                                      " hexes are inverted after fitting the curved bodies (best of " +

@@ -181,6 +181,25 @@ enum class ExtrudedRefit {
               // (FitOptions::extruded_untangling kOn); the better minimum is kept (default)
 };
 
+// Whether GenerateMesh meshes once more on another lattice where the 3D method's kept attempt
+// leaves places off the sharp edges (edge nodes let go or turns cut; AttemptScore::off):
+// where the lattice meets an edge obliquely the same few places stay off whatever the
+// attempts' settings, and on a lattice a little finer they are different places or none. The
+// 117 tilted cylinders' four cases with rim nodes off (24, 40, 67, 77; 9 nodes in all) held
+// every rim node with baseSize 3.9 instead of 4 (1 to 3 attempts, min 0.364-0.413, 9-13 %
+// more hexes), as with the cylinder moved by (0.3, 0.2, 0.1)
+// (bench/results/2026-12-22-lattice-retry.txt).
+enum class LatticeRetry {
+  kOff,
+  // The DRM again with one more base cell in every interval of at least
+  // kLatticeRetryMinDivisions (base cells only shrink, the bubbles' sizes still hold, and short
+  // intervals keep theirs), the whole
+  // pipeline on it (its own attempts; the element budget checked first), and that mesh kept
+  // when the judge (AttemptJudge::Better) ranks it above the first (default).
+  kWherePlacesOff,
+};
+inline constexpr int kLatticeRetryMinDivisions = 4;
+
 // What GenerateMesh does with the nodes the 3D method's kept fit attempt let off sharp edges
 // (FitFigures::released_nodes).
 enum class RestoreFeatures {
@@ -260,6 +279,7 @@ struct GenerateOptions {
   // cylinders at 0.121 and 0.191 that the second fit takes to 0.37).
   double extruded_refit_below = 0.3;
   RestoreFeatures restore_features = RestoreFeatures::kAfterImproveAndPolish;
+  LatticeRetry lattice_retry = LatticeRetry::kWherePlacesOff;
   EdgeSliding edge_sliding = EdgeSliding::kLastRestoring;
   FitAttemptChoice fit_attempt_choice = FitAttemptChoice::kByImprovedMesh;
   // With kByImprovedMesh, how many of the 3D method's attempts run at once: while the one

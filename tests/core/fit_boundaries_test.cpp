@@ -591,6 +591,7 @@ Result<MeshResult> OneAttempt(const Model& m, PatchPillows pillows,
                               LocalPillowsAt at = LocalPillowsAt::kReleasedNodesAndCutTurns) {
   GenerateOptions o;
   o.fit.retries.clear();
+  o.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   o.fit.patch_pillows = pillows;
   o.fit.local_pillows_at = at;
   auto out = GenerateMesh(m, o, {});
@@ -669,6 +670,7 @@ TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
   const Model m = CylinderInBubble(c);
   GenerateOptions once;
   once.fit.retries.clear();
+  once.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   once.fit.patch_pillows = PatchPillows::kNone;  // (the case is one without the pillows)
   GenerateOptions all = once;
   all.fit.retries = GenerateOptions().fit.retries;
@@ -713,6 +715,7 @@ TEST(FitBoundaries, TheFitsOwnRetriesStopAfterSkippedOnesAsTheJudgesLoopDoes) {
   free_nodes.feature_nodes = FeatureNodes::kFree;
   free_nodes.patch_pillows = PatchPillows::kNone;
   o.fit.retries = {local, free_nodes};
+  o.lattice_retry = LatticeRetry::kOff;  // the attempts on this lattice (it keeps turns cut)
   for (const FitAttemptChoice choice : {FitAttemptChoice::kByFittedMesh, FitAttemptChoice::kByImprovedMesh}) {
     o.fit_attempt_choice = choice;
     const auto r = GenerateMesh(m, o, {});
@@ -831,11 +834,62 @@ TEST(FitBoundaries, ATiltedCylindersRimsAreHeld) {
   GenerateOptions free_nodes;
   free_nodes.fit.feature_nodes = FeatureNodes::kFree;
   free_nodes.fit.retries.clear();
+  free_nodes.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   free_nodes.restore_features = RestoreFeatures::kOff;  // the fit's own result
   const auto loose = GenerateMesh(m, free_nodes, {});
   ASSERT_TRUE(loose.ok()) << loose.error().message;
   EXPECT_FALSE(loose->fit.features_held);
   EXPECT_GT(std::max(LargestRimGap(loose->mesh, c, 0.0), LargestRimGap(loose->mesh, c, c.axis.norm())), 2 * 1.34);
+  // The warning says so, and what gives another lattice.
+  const auto& w = loose->quality.warnings;
+  EXPECT_TRUE(std::any_of(w.begin(), w.end(), [](const std::string& s) {
+    return s.find("sharp edges of the curved bodies are rounded") != std::string::npos &&
+           s.find("the body moved by a fraction of a cell, or a slightly different density.baseSize") != std::string::npos;
+  }));
+}
+
+// Where the kept attempt leaves places off the sharp edges, GenerateMesh meshes once more on a
+// lattice with one more base cell per interval (LatticeRetry): case 5 of the 117 with one
+// attempt (no retries) lets 3 rim nodes go and inverts hexes on its 10 x 10 x 10 base cells;
+// on 11 x 11 x 11 its one attempt holds every rim node at the bar, so that mesh is kept, and
+// it is the one the hook sees. Without the retry the first stays.
+TEST(FitBoundaries, PlacesLeftOffTheSharpEdgesAreMeshedAgainOnAFinerLattice) {
+  Model m = Domain(-20, 20, 4);
+  m.density.bubbles.push_back({{-3, -3, -3}, 16, 1.5});
+  const Cylinder c = MakeCylinder({-6, -6, -9}, {6, 6, 12}, 5);
+  m.bodies.push_back({"iron", 2, c});
+  GenerateOptions o;
+  o.fit.retries.clear();
+  GenerateOptions off = o;
+  off.lattice_retry = LatticeRetry::kOff;
+  const auto first = GenerateMesh(m, off, {});
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  double worst = 1.0;
+  EXPECT_GT(first->fit.feature_nodes_released, 0u);  // the premise
+  EXPECT_GT(Inverted(first->mesh, &worst), 0u);
+  EXPECT_EQ(first->recognition.drm.axes[0].divisions, std::vector<int>{10});
+  std::size_t hook_hexes = 0;
+  o.on_mesh_built = [&](const HexMesh& mesh) {
+    hook_hexes = mesh.hex_count();
+    return Status();
+  };
+  const auto again = GenerateMesh(m, o, {});
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(again->recognition.drm.axes[a].divisions, std::vector<int>{11}) << "axis " << a;
+  EXPECT_EQ(again->fit.attempts, 2u);  // one on each lattice
+  EXPECT_EQ(again->fit.feature_nodes_released, 0u);
+  EXPECT_EQ(again->fit.feature_corners_cut, 0u);
+  EXPECT_EQ(Inverted(again->mesh, &worst), 0u);
+  EXPECT_GE(worst, 0.3);
+  EXPECT_EQ(hook_hexes, again->mesh.hex_count());
+  EXPECT_NE(hook_hexes, first->mesh.hex_count());
+  EXPECT_EQ(testing::CheckConformity(again->mesh, m.domain.box), "");
+  EXPECT_LE(LargestRimGap(again->mesh, c, 0.0), 2 * 1.5);
+  EXPECT_LE(LargestRimGap(again->mesh, c, c.axis.norm()), 2 * 1.5);
+  const auto& w = again->quality.warnings;
+  ASSERT_FALSE(w.empty());
+  EXPECT_NE(w.front().find("meshed on a finer lattice"), std::string::npos) << w.front();
+  EXPECT_NE(w.front().find("left 3 nodes off"), std::string::npos) << w.front();
 }
 
 // A tilted cylinder whose pillowed first attempt the fit judges poor but the improvement
@@ -850,6 +904,7 @@ TEST(FitBoundaries, AttemptsJudgedByTheImprovedMeshHoldTheRims) {
   const Model m = CylinderInBubble(c);
   GenerateOptions by_fit;
   by_fit.fit_attempt_choice = FitAttemptChoice::kByFittedMesh;
+  by_fit.lattice_retry = LatticeRetry::kOff;  // the control's attempts on this lattice
   auto& retries = by_fit.fit.retries;
   retries.erase(std::remove_if(retries.begin(), retries.end(),
                                [](const FitAttempt& a) { return a.patch_pillows == PatchPillows::kAtReleasedEdgeNodes; }),
@@ -1067,6 +1122,7 @@ TEST(FitBoundaries, LocalPillowsTwoRingsWideHoldRimsWhereOneRingDoesNot) {
   EXPECT_LT(wide, first_free);
   GenerateOptions o;
   o.fit = WithAttempt(o.fit, defaults[wide]);
+  o.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   const auto out = GenerateMesh(m, o, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_TRUE(out->fit.features_held);
@@ -1077,6 +1133,7 @@ TEST(FitBoundaries, LocalPillowsTwoRingsWideHoldRimsWhereOneRingDoesNot) {
   // One ring wide: inverted, below the bar, or with places off the rims.
   GenerateOptions one_ring;
   one_ring.fit = WithAttempt(one_ring.fit, defaults[narrow]);
+  one_ring.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   const auto narrower = GenerateMesh(m, one_ring, {});
   ASSERT_TRUE(narrower.ok()) << narrower.error().message;
   double worst = 1.0;
@@ -1127,6 +1184,7 @@ TEST(FitBoundaries, LocalPillowsWithTheOtherUnpinchingFollowAThinCylindersRimsAl
   ASSERT_LT(retry, defaults.size());
   GenerateOptions o;
   o.fit = WithAttempt(o.fit, defaults[retry]);
+  o.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   const auto out = GenerateMesh(m, o, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_EQ(out->fit.feature_corners_cut, 0u);
@@ -1206,6 +1264,7 @@ TEST(FitBoundaries, RimNodesSlideAlongTheRims) {
   const Model m = CylinderInBubble(c);
   GenerateOptions sliding;
   sliding.fit.retries.clear();
+  sliding.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   GenerateOptions held = sliding;
   held.edge_sliding = EdgeSliding::kNever;
   const auto before = GenerateMesh(m, held, {});
@@ -1312,6 +1371,7 @@ TEST(FitBoundaries, EdgeSlidesOnABodyWithCornersStopShortOfTheCorners) {
   m.bodies.push_back({"iron", 2, GridCubeSurface(cube, n)});
   GenerateOptions options;
   options.fit.retries.clear();
+  options.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
   const auto out = GenerateMesh(m, options, {});
   ASSERT_TRUE(out.ok()) << out.error().message;
   // The 12 cube edges: corner pairs that differ in one bit.
@@ -1376,6 +1436,7 @@ TEST(FitBoundaries, ReleasingOnlyThePoorHexesRimNodesKeepsTheRestOfTheRims) {
     GenerateOptions o;
     o.fit.feature_nodes = f;
     o.fit.retries.clear();
+    o.lattice_retry = LatticeRetry::kOff;  // this attempt on this lattice
     o.fit.patch_pillows = PatchPillows::kNone;  // (with them, every node is held: above)
     o.restore_features = restore;  // kOff: the fit's own result
     o.edge_sliding = EdgeSliding::kNever;  // the restorings alone (RimNodesSlideAlongTheRims)
@@ -1860,6 +1921,7 @@ TEST(FitBoundaries, AttemptsRunAheadGiveTheMeshOfAttemptsInTurn) {
   every_retry.improve.mode = ImproveMode::kOff;
   every_retry.improve.target_min_sj = 0.95;
   every_retry.fit.retries.resize(4);
+  every_retry.lattice_retry = LatticeRetry::kOff;  // the five attempts on one lattice
   struct Row {
     const char* name;
     GenerateOptions options;
