@@ -397,8 +397,10 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     kept.fit.attempts = attempts;
     kept.fit.seconds = fit_seconds;
   }
-  if (options.lattice_retry == LatticeRetry::kWherePlacesOff && options.fit.untangling == Untangling::kPoorHexes &&
-      UsesGeneralMethod(recognition.solids) && (kept.fit.feature_nodes_released > 0 || kept.fit.feature_corners_cut > 0)) {
+  // Not where the user gave the DRM (its division counts are theirs).
+  if (options.lattice_retry == LatticeRetry::kWherePlacesOff && !options.drm_edits &&
+      options.fit.untangling == Untangling::kPoorHexes && UsesGeneralMethod(recognition.solids) &&
+      (kept.fit.feature_nodes_released > 0 || kept.fit.feature_corners_cut > 0)) {
     if (!judge_improved) {  // the judge's count (kept.inverted is counted only where it judged)
       const std::vector<double> sj = ScaledJacobians(mesh.value());
       kept.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
@@ -407,8 +409,15 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     if (!second && second.error().code == ErrorCode::kCancelled) return second.error();
     const AttemptJudge judge(options.fit, options.improve.target_min_sj);
     const AttemptScore first_score = ScoreOf(kept.fit, kept.inverted, kept.improve.min_sj_after);
-    if (second && judge.Better(ScoreOf(second->fit, second->quality.scaled_jacobian.below_0, second->improve.min_sj_after),
-                               first_score)) {
+    // The same tree depth only: fewer base-cell sides can take a bubble across a level (4 / 3
+    // above 1.3 but 3.81 / 3 below it), and a coarser mesh is no answer to its edges.
+    const bool same_depth =
+        second && second->refinement.leaves_per_level.size() == planned->figures.leaves_per_level.size();
+    std::uint64_t second_inverted = 0;  // as the judge counts them (<= 0)
+    if (same_depth)
+      for (double v : ScaledJacobians(second->mesh)) second_inverted += v <= 0.0;
+    if (same_depth &&
+        judge.Better(ScoreOf(second->fit, second_inverted, second->improve.min_sj_after), first_score)) {
       HookThread hook(options.on_mesh_built, second->mesh);
       if (Status s = hook.Join(); !s) return s.error();
       second->quality.warnings.insert(
@@ -428,8 +437,14 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
       }
       return second;
     }
-    ctx.note(LogLevel::kInfo, second ? "fit: the finer lattice did not do better; the first kept"
-                                     : "fit: the finer lattice failed (" + second.error().message + "); the first kept");
+    ctx.note(LogLevel::kInfo, !second      ? "fit: the finer lattice failed (" + second.error().message + "); the first kept"
+                              : !same_depth ? "fit: the finer lattice needs another tree depth; the first kept"
+                                            : "fit: the finer lattice did not do better; the first kept");
+    if (second) {  // its attempts count, and its time is its own stage's
+      kept.fit.attempts += second->fit.attempts;
+      kept.fit.seconds += second->fit.seconds;
+    }
+    clock.Lap("lattice retry");
   }
   const ImproveFigures& improved = kept.improve;
   ctx.note(LogLevel::kInfo, "improve: min scaled Jacobian " + Fixed(improved.min_sj_before) + " -> " +

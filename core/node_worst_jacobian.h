@@ -3,8 +3,9 @@
 // it). A move changes only the node's three edges of each hex and the four corners on them:
 // the other edges and corners are kept from Start, so an evaluation costs about half of
 // ScaledJacobian on every hex. The value is min(1, ScaledJacobian of each hex) to the bit (the
-// same operations on the same operands: scaled_jacobian_parts.h; min is exact), so a caller's
-// result does not depend on this saving.
+// same operations on the same operands: scaled_jacobian_parts.h; min is exact), but for the
+// sign of a zero minimum (the corners are taken in another order, and std::min keeps the first
+// of +0 and -0), which no comparison sees; so a caller's result does not depend on this saving.
 #pragma once
 
 #include <array>

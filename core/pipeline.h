@@ -195,7 +195,11 @@ enum class LatticeRetry {
   // kLatticeRetryMinDivisions (base cells only shrink, the bubbles' sizes still hold, and short
   // intervals keep theirs), the whole
   // pipeline on it (its own attempts; the element budget checked first), and that mesh kept
-  // when the judge (AttemptJudge::Better) ranks it above the first (default).
+  // when the judge (AttemptJudge::Better) ranks it above the first (default). Not made when
+  // the caller gave drm_edits (the division counts are the user's); a second plan of another
+  // tree depth is not used (fewer base-cell sides can take a bubble across a level). The
+  // caller's cancel flag stops the second run too: a deadline reached there fails the request
+  // (the first mesh is not returned), and the first mesh stays in memory meanwhile.
   kWherePlacesOff,
 };
 inline constexpr int kLatticeRetryMinDivisions = 4;
@@ -291,7 +295,8 @@ struct GenerateOptions {
   // (the README cylinder: 129 MB peak with 1, 314 MB with 2; bench/results/2026-12-21-fit3d-speed.txt).
   // 1 or 2 (kMaxAttemptThreads), default 2 (the service machine's cores); 1: one by one.
   int attempt_threads = 2;
-  // Called once the refinement is planned, with the exact hex count BuildMesh will make.
+  // Called once the refinement is planned, with the exact hex count BuildMesh will make (of the
+  // first lattice: a lattice retry's plan is not reported).
   std::function<void(const RefinementFigures& planned)> on_planned;
   MeshBuiltHook on_mesh_built;  // none: GenerateMesh only measures
 };

@@ -174,6 +174,14 @@ Result<Recognition> ApplyDrmEdits(const Model& model, const Recognition& recogni
                              " is not a material of the model");
   }
   // Block materials are indexed by block, so body faces on a moved plane move with it.
+
+  // The same planes and materials: the same blocks, so the same volume lost to them.
+  bool same = edited.block_material == recognized.drm.block_material;
+  for (int a = 0; a < 3; ++a) same = same && edited.axes[a].planes == recognized.drm.axes[a].planes;
+  if (same) {
+    out.lost = recognized.lost;
+    out.merged_planes = recognized.merged_planes;
+  }
   return out;
 }
 

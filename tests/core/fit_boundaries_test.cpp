@@ -675,6 +675,7 @@ TEST(FitBoundaries, RetriesKeepTheBestAttempt) {
   GenerateOptions all = once;
   all.fit.retries = GenerateOptions().fit.retries;
   all.fit_attempt_choice = FitAttemptChoice::kByFittedMesh;  // the fit's own retries
+  all.lattice_retry = LatticeRetry::kOff;                     // on this lattice
   const auto first = GenerateMesh(m, once, {});
   const auto best = GenerateMesh(m, all, {});
   ASSERT_TRUE(first.ok()) << first.error().message;

@@ -61,6 +61,29 @@ TEST(ApplyDrmEdits, AcceptsDivisionAndPlaneEdits) {
   EXPECT_EQ(out->drm.axes[2].planes[3], 90);
 }
 
+// Edits that keep every plane and block material keep the blocks, so the volume lost to them
+// is still reported (a lattice retry adds divisions only); a moved plane drops it (the blocks
+// are the user's then).
+TEST(ApplyDrmEdits, DivisionsOnlyKeepTheLostVolume) {
+  Model m = testing::ECoreModel(false);
+  m.bodies.push_back({"sheet", 4, Box{{-50, -50, 90}, {50, 50, 90.2}}});
+  const auto r = RecognizeShapes(m, {}, {});
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r->lost.size(), 1u);
+  DividedModel e = r->drm;
+  for (int& n : e.axes[0].divisions) ++n;
+  const auto divisions = ApplyDrmEdits(m, *r, e);
+  ASSERT_TRUE(divisions.ok()) << divisions.error().message;
+  ASSERT_EQ(divisions->lost.size(), 1u);
+  EXPECT_EQ(divisions->lost[0].body, "sheet");
+  EXPECT_EQ(divisions->lost[0].exact_volume, r->lost[0].exact_volume);
+  EXPECT_EQ(divisions->merged_planes, r->merged_planes);
+  e.axes[2].planes[1] += 1.0;  // a moved plane
+  const auto moved = ApplyDrmEdits(m, *r, e);
+  ASSERT_TRUE(moved.ok()) << moved.error().message;
+  EXPECT_TRUE(moved->lost.empty());
+}
+
 TEST(ApplyDrmEdits, RejectsEditsThatDoNotFit) {
   const Model m = testing::ECoreModel(false);
   const auto r = RecognizeShapes(m, {}, {});
