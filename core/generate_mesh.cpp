@@ -440,10 +440,8 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     ctx.note(LogLevel::kInfo, !second      ? "fit: the finer lattice failed (" + second.error().message + "); the first kept"
                               : !same_depth ? "fit: the finer lattice needs another tree depth; the first kept"
                                             : "fit: the finer lattice did not do better; the first kept");
-    if (second) {  // its attempts count, and its time is its own stage's
-      kept.fit.attempts += second->fit.attempts;
-      kept.fit.seconds += second->fit.seconds;
-    }
+    // Its time is a stage of its own; fit.attempts stays the kept lattice's (the log says how
+    // the other went).
     clock.Lap("lattice retry");
   }
   const ImproveFigures& improved = kept.improve;

@@ -1229,6 +1229,7 @@ TEST(FitBoundaries, RimNodesStillOffAfterThePolishAreRestoredOnceMore) {
   ASSERT_GT(again.fit.retries.size(), 9u);
   again.fit.retries = {GenerateOptions().fit.retries[9]};
   again.edge_sliding = EdgeSliding::kNever;  // the restorings alone (RimNodesSlideAlongTheRims)
+  again.lattice_retry = LatticeRetry::kOff;   // on this lattice
   GenerateOptions once = again;
   once.restore_features = RestoreFeatures::kAfterImprove;
   const auto before = GenerateMesh(m, once, {});
