@@ -102,6 +102,13 @@ class HookThread {
   Status status_;
 };
 
+// The hexes the attempt judge counts as inverted (AttemptScore::inverted): scaled Jacobian
+// <= 0 (QualityReport's below_0 counts < 0).
+std::uint64_t InvertedHexes(const HexMesh& mesh) {
+  const std::vector<double> sj = ScaledJacobians(mesh);
+  return static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
+}
+
 // GenerateMesh once more on `drm` with one more base cell in every interval of at least
 // kLatticeRetryMinDivisions, without a lattice retry of its own or the hook (the caller runs
 // it on the mesh it keeps). kInvalidArgument when no interval is that long.
@@ -275,10 +282,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
         out.improve.min_sj_before_polish = before_polish;
       }
     }
-    if (judge_improved) {
-      const std::vector<double> sj = ScaledJacobians(m);
-      out.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
-    }
+    if (judge_improved) out.inverted = InvertedHexes(m);
     out.improve_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - fitted_at).count();
     return out;
   };
@@ -401,10 +405,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
   if (options.lattice_retry == LatticeRetry::kWherePlacesOff && !options.drm_edits &&
       options.fit.untangling == Untangling::kPoorHexes && UsesGeneralMethod(recognition.solids) &&
       (kept.fit.feature_nodes_released > 0 || kept.fit.feature_corners_cut > 0)) {
-    if (!judge_improved) {  // the judge's count (kept.inverted is counted only where it judged)
-      const std::vector<double> sj = ScaledJacobians(mesh.value());
-      kept.inverted = static_cast<std::uint64_t>(std::count_if(sj.begin(), sj.end(), [](double v) { return v <= 0.0; }));
-    }
+    if (!judge_improved) kept.inverted = InvertedHexes(mesh.value());  // counted only where it judged
     auto second = MeshOnAFinerLattice(model, recognition.drm, options, ctx);
     if (!second && second.error().code == ErrorCode::kCancelled) return second.error();
     const AttemptJudge judge(options.fit, options.improve.target_min_sj);
@@ -413,9 +414,7 @@ Result<MeshResult> GenerateMesh(const Model& model, const GenerateOptions& optio
     // above 1.3 but 3.81 / 3 below it), and a coarser mesh is no answer to its edges.
     const bool same_depth =
         second && second->refinement.leaves_per_level.size() == planned->figures.leaves_per_level.size();
-    std::uint64_t second_inverted = 0;  // as the judge counts them (<= 0)
-    if (same_depth)
-      for (double v : ScaledJacobians(second->mesh)) second_inverted += v <= 0.0;
+    const std::uint64_t second_inverted = same_depth ? InvertedHexes(second->mesh) : 0;
     if (same_depth &&
         judge.Better(ScoreOf(second->fit, second_inverted, second->improve.min_sj_after), first_score)) {
       HookThread hook(options.on_mesh_built, second->mesh);
